@@ -1,0 +1,8 @@
+"""panama: network-aware multi-agent reinforcement learning for multi-agent path finding.
+
+The package is layered so dependencies point one way:
+maps -> planning -> wireless -> env -> models -> training -> evaluation.
+Importing ``panama`` itself stays cheap; import the sub-package you need.
+"""
+
+__version__ = "0.1.0"

@@ -1,0 +1,104 @@
+"""The grid map type shared by every twin: a boolean obstacle grid in (row, col)."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# Action order of the whole project: 0 stay, 1 up (row-1), 2 down (row+1), 3 left (col-1),
+# 4 right (col+1). Planners, the env and the tie-breaks of planned paths all use it.
+ACTION_DELTAS = np.array([[0, 0], [-1, 0], [1, 0], [0, -1], [0, 1]], dtype=np.int64)  # (5, 2)
+ACTION_DELTAS.setflags(write=False)
+ACTION_NAMES = ("stay", "up", "down", "left", "right")
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """An immutable 4-connected grid.
+
+    Attributes:
+        blocked: (H, W) bool, True where a cell is an obstacle.
+        name: human-readable name (MovingAI map name, family name + seed, or "ascii").
+    """
+
+    blocked: np.ndarray
+    name: str = "grid"
+    _hash: str = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        arr = np.array(self.blocked, dtype=bool, copy=True)
+        if arr.ndim != 2 or arr.shape[0] == 0 or arr.shape[1] == 0:
+            raise ValueError(
+                f"GridMap.blocked must be a non-empty 2-D array, got shape {arr.shape}"
+            )
+        arr.setflags(write=False)
+        object.__setattr__(self, "blocked", arr)
+        digest = hashlib.sha1(np.asarray(arr.shape, dtype=np.int64).tobytes())
+        digest.update(np.packbits(arr).tobytes())
+        object.__setattr__(self, "_hash", digest.hexdigest())
+
+    @property
+    def height(self) -> int:
+        return int(self.blocked.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.blocked.shape[1])
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.height, self.width)
+
+    @property
+    def free(self) -> np.ndarray:
+        """(H, W) bool, True where a cell is passable."""
+        return ~self.blocked
+
+    @property
+    def num_free(self) -> int:
+        return int(self.free.sum())
+
+    @property
+    def content_hash(self) -> str:
+        """Stable SHA-1 of shape and cells; the key for distance-field and SINR caches."""
+        return self._hash
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, GridMap) and other.content_hash == self.content_hash
+
+    def __hash__(self) -> int:
+        return hash(self._hash)
+
+    def in_bounds(self, pos: np.ndarray) -> np.ndarray:
+        """(..., 2) int positions -> (...,) bool, True inside the map."""
+        pos = np.asarray(pos)
+        return (
+            (pos[..., 0] >= 0)
+            & (pos[..., 0] < self.height)
+            & (pos[..., 1] >= 0)
+            & (pos[..., 1] < self.width)
+        )
+
+    def is_free(self, pos: np.ndarray) -> np.ndarray:
+        """(..., 2) int positions -> (...,) bool, True on passable in-map cells."""
+        pos = np.asarray(pos, dtype=np.int64)
+        inside = self.in_bounds(pos)
+        r = np.where(inside, pos[..., 0], 0)
+        c = np.where(inside, pos[..., 1], 0)
+        return inside & ~self.blocked[r, c]
+
+    def to_ascii(self) -> str:
+        """'.' free, '#' blocked, one line per row."""
+        return "\n".join("".join("#" if b else "." for b in row) for row in self.blocked)
+
+
+def as_blocked(grid: GridMap | np.ndarray) -> np.ndarray:
+    """Accept a GridMap or a raw (H, W) bool obstacle array; return the (H, W) bool array."""
+    if isinstance(grid, GridMap):
+        return grid.blocked
+    arr = np.asarray(grid, dtype=bool)
+    if arr.ndim != 2:
+        raise ValueError(f"expected an (H, W) obstacle grid, got shape {arr.shape}")
+    return arr

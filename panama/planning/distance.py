@@ -1,0 +1,127 @@
+"""Cached batched distance fields: the exact A* heuristic and the basis of planned paths."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from threading import Lock
+
+import numpy as np
+
+from panama.maps.grid import GridMap, as_blocked
+from panama.planning.bfs import UNREACHABLE, bfs_fields, greedy_descent
+
+
+class FieldCache:
+    """LRU cache of read-only (H, W) int32 fields keyed by (map content hash, goal cell).
+
+    Bounded by bytes rather than entries, since a warehouse field is 10x a 32x32 one.
+    """
+
+    def __init__(self, max_bytes: int = 256 * 2**20) -> None:
+        self.max_bytes = max_bytes
+        self._data: OrderedDict[tuple[str, int, int], np.ndarray] = OrderedDict()
+        self._bytes = 0
+        self._lock = Lock()
+        self.hits = 0
+        self.misses = 0
+
+    def get(self, key: tuple[str, int, int]) -> np.ndarray | None:
+        with self._lock:
+            arr = self._data.get(key)
+            if arr is None:
+                self.misses += 1
+                return None
+            self._data.move_to_end(key)
+            self.hits += 1
+            return arr
+
+    def put(self, key: tuple[str, int, int], field: np.ndarray) -> None:
+        with self._lock:
+            if key in self._data:
+                return
+            self._data[key] = field
+            self._bytes += field.nbytes
+            while self._bytes > self.max_bytes and len(self._data) > 1:
+                _, old = self._data.popitem(last=False)
+                self._bytes -= old.nbytes
+
+    def clear(self) -> None:
+        with self._lock:
+            self._data.clear()
+            self._bytes = 0
+            self.hits = self.misses = 0
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+
+FIELD_CACHE = FieldCache()
+
+
+def _map_key(grid: GridMap | np.ndarray) -> str:
+    return (
+        grid.content_hash if isinstance(grid, GridMap) else GridMap(as_blocked(grid)).content_hash
+    )
+
+
+def distance_fields(
+    grid: GridMap | np.ndarray, goals: np.ndarray, cache: FieldCache | None = FIELD_CACHE
+) -> np.ndarray:
+    """BFS distance from every cell to each goal on the 4-connected grid.
+
+    Args:
+        grid: a GridMap or an (H, W) bool obstacle array.
+        goals: (A, 2) int (row, col) goal cells.
+        cache: where fields are kept between calls (``None`` disables caching).
+
+    Returns:
+        (A, H, W) int32 distances; ``UNREACHABLE`` (-1) on obstacles and cut-off cells, and
+        everywhere when the goal itself is blocked or off the map.
+    """
+    blocked = as_blocked(grid)
+    goals = np.asarray(goals, dtype=np.int64).reshape(-1, 2)
+    free = np.ascontiguousarray(~blocked)
+    if cache is None:
+        return bfs_fields(free, goals)
+    key = _map_key(grid)
+    h, w = blocked.shape
+    out = np.empty((len(goals), h, w), dtype=np.int32)
+    missing: list[int] = []
+    for i, (r, c) in enumerate(goals.tolist()):
+        hit = cache.get((key, r, c))
+        if hit is None:
+            missing.append(i)
+        else:
+            out[i] = hit
+    if missing:
+        todo = goals[missing]
+        uniq, inverse = np.unique(todo, axis=0, return_inverse=True)
+        fresh = bfs_fields(free, np.ascontiguousarray(uniq))
+        for j, (r, c) in enumerate(uniq.tolist()):
+            field = fresh[j]
+            field.setflags(write=False)
+            cache.put((key, r, c), field)
+        out[missing] = fresh[inverse.reshape(-1)]
+    return out
+
+
+def next_cells(fields: np.ndarray, pos: np.ndarray, k: int) -> np.ndarray:
+    """Next ``k`` cells of each agent's planned path (greedy descent of its field).
+
+    Args:
+        fields: (A, H, W) int32 from :func:`distance_fields`.
+        pos: (A, 2) int (row, col) current cells.
+        k: number of planned steps.
+
+    Returns:
+        (A, k, 2) int64; padded with the goal once it is reached.
+    """
+    if k < 0:
+        raise ValueError(f"k must be >= 0, got {k}")
+    pos = np.ascontiguousarray(np.asarray(pos, dtype=np.int64).reshape(-1, 2))
+    if len(pos) != len(fields):
+        raise ValueError(f"{len(pos)} positions for {len(fields)} fields")
+    return greedy_descent(np.ascontiguousarray(fields, dtype=np.int32), pos, int(k))
+
+
+__all__ = ["FIELD_CACHE", "UNREACHABLE", "FieldCache", "distance_fields", "next_cells"]

@@ -1,0 +1,45 @@
+"""Shared fixtures: the team's MovingAI files (skipped when absent) and tiny ASCII maps."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _movingai_root() -> Path:
+    env = os.environ.get("PANAMA_MOVINGAI_DIR")
+    return Path(env) if env else REPO.parent / "shared" / "movingai"
+
+
+@pytest.fixture(scope="session")
+def movingai_dir() -> Path:
+    """``../shared/movingai`` (or $PANAMA_MOVINGAI_DIR); the test skips when it is absent."""
+    root = _movingai_root()
+    if not (root / "maps").is_dir():
+        pytest.skip(f"MovingAI files not found at {root}")
+    return root
+
+
+CORRIDOR = """
+.....
+"""
+
+POCKET = """
+#.###
+.....
+"""
+
+OPEN_3X3 = """
+...
+...
+...
+"""
+
+
+@pytest.fixture()
+def ascii_maps() -> dict[str, str]:
+    return {"corridor": CORRIDOR, "pocket": POCKET, "open3": OPEN_3X3}
