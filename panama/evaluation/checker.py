@@ -1,0 +1,191 @@
+"""An independent MAPF solution checker and the standard solution metrics.
+
+Deliberately shares no code with the planners (only the grid type), so that a planner bug cannot
+hide behind the same bug in its checker. Rules are the env's and LaCAM's: each step every agent
+waits or moves to a 4-neighbour inside the map and off obstacles; no two agents share a cell
+(vertex conflict) or traverse the same edge in opposite directions (swap conflict); following
+and rotations of three or more agents are allowed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from panama.maps.grid import GridMap, as_blocked
+
+KINDS = ("shape", "start", "goal", "bounds", "obstacle", "move", "vertex", "swap")
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One broken rule. ``t`` is the timestep (for moves and swaps: the step t -> t+1)."""
+
+    kind: str
+    agent: int
+    t: int
+    message: str
+    other: int | None = None  # the second agent of a vertex or swap conflict
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    violations: tuple[Violation, ...] = field(default_factory=tuple)
+    truncated: bool = False  # more violations existed than max_errors
+
+    @property
+    def ok(self) -> bool:
+        return not self.violations
+
+    @property
+    def errors(self) -> list[str]:
+        """Human-readable messages, e.g. 'agent 2, t=3: vertex conflict with agent 5 at (1, 4)'."""
+        return [v.message for v in self.violations]
+
+    def of_kind(self, kind: str) -> list[Violation]:
+        return [v for v in self.violations if v.kind == kind]
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+
+def _cell(p: np.ndarray) -> str:
+    return f"({int(p[0])}, {int(p[1])})"
+
+
+def validate_solution(
+    grid: GridMap | np.ndarray,
+    starts: np.ndarray,
+    goals: np.ndarray,
+    paths: np.ndarray,
+    *,
+    max_errors: int = 1000,
+) -> ValidationReport:
+    """Check a plan against every MAPF rule.
+
+    Args:
+        grid: a GridMap or (H, W) bool obstacle array.
+        starts, goals: (N, 2) int (row, col).
+        paths: (T+1, N, 2) int (row, col), t=0 the start configuration.
+        max_errors: stop collecting after this many violations.
+    """
+    blocked = as_blocked(grid)
+    h, w = blocked.shape
+    starts = np.asarray(starts).reshape(-1, 2)
+    goals = np.asarray(goals).reshape(-1, 2)
+    paths = np.asarray(paths)
+    found: list[Violation] = []
+
+    def add(kind: str, agent: int, t: int, msg: str, other: int | None = None) -> bool:
+        found.append(Violation(kind, agent, t, f"agent {agent}, t={t}: {msg}", other))
+        return len(found) >= max_errors
+
+    n = len(starts)
+    if paths.ndim != 3 or paths.shape[0] < 1 or paths.shape[1:] != (n, 2) or len(goals) != n:
+        add(
+            "shape",
+            -1,
+            0,
+            f"paths of shape {paths.shape} do not match {n} starts and "
+            f"{len(goals)} goals (expected (T+1, {n}, 2))",
+        )
+        return ValidationReport(tuple(found))
+    paths = paths.astype(np.int64)
+    for i in np.flatnonzero((paths[0] != starts).any(axis=1)):
+        if add("start", int(i), 0, f"starts at {_cell(paths[0, i])}, not {_cell(starts[i])}"):
+            return ValidationReport(tuple(found), True)
+
+    inside = (paths[..., 0] >= 0) & (paths[..., 0] < h) & (paths[..., 1] >= 0) & (paths[..., 1] < w)
+    rr, cc = np.where(inside, paths[..., 0], 0), np.where(inside, paths[..., 1], 0)
+    on_obstacle = inside & blocked[rr, cc]
+    for t, i in zip(*np.nonzero(~inside), strict=True):
+        if add("bounds", int(i), int(t), f"at {_cell(paths[t, i])}, outside the {h}x{w} map"):
+            return ValidationReport(tuple(found), True)
+    for t, i in zip(*np.nonzero(on_obstacle), strict=True):
+        if add("obstacle", int(i), int(t), f"on obstacle cell {_cell(paths[t, i])}"):
+            return ValidationReport(tuple(found), True)
+
+    step = np.abs(np.diff(paths, axis=0)).sum(axis=-1)  # (T, N) Manhattan length of each move
+    for t, i in zip(*np.nonzero(step > 1), strict=True):
+        msg = f"jumps from {_cell(paths[t, i])} to {_cell(paths[t + 1, i])} (t={t}->{t + 1})"
+        if add("move", int(i), int(t), msg):
+            return ValidationReport(tuple(found), True)
+
+    # Cell ids that stay distinct even off the map (a path may be wrong in several ways).
+    ids = (paths[..., 0] + 1) * (w + 2) + (paths[..., 1] + 1)  # (T+1, N) int64
+    for t in range(paths.shape[0]):
+        order = np.argsort(ids[t], kind="stable")
+        same = np.flatnonzero(ids[t, order[1:]] == ids[t, order[:-1]])
+        for k in same:
+            i, j = sorted((int(order[k]), int(order[k + 1])))
+            if add("vertex", i, t, f"vertex conflict with agent {j} at {_cell(paths[t, i])}", j):
+                return ValidationReport(tuple(found), True)
+        if t + 1 == paths.shape[0]:
+            break
+        here = {int(c): a for a, c in enumerate(ids[t].tolist())}
+        for i in np.flatnonzero(ids[t] != ids[t + 1]):
+            j = here.get(int(ids[t + 1, i]))
+            if j is not None and j > i and ids[t + 1, j] == ids[t, i]:
+                msg = (
+                    f"swap conflict with agent {j} on edge {_cell(paths[t, i])}-"
+                    f"{_cell(paths[t + 1, i])} (t={t}->{t + 1})"
+                )
+                if add("swap", int(i), t, msg, j):
+                    return ValidationReport(tuple(found), True)
+
+    last = paths.shape[0] - 1
+    for i in np.flatnonzero((paths[-1] != goals).any(axis=1)):
+        if add(
+            "goal", int(i), last, f"ends at {_cell(paths[-1, i])}, not its goal {_cell(goals[i])}"
+        ):
+            return ValidationReport(tuple(found), True)
+    return ValidationReport(tuple(found))
+
+
+def agent_costs(paths: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """(N,) int64: per agent, the last time it arrives at its goal and stays there until the end.
+
+    An agent not on its goal at the end costs the full horizon T.
+    """
+    paths = np.asarray(paths)
+    at_goal = (paths == np.asarray(goals)[None]).all(axis=-1)  # (T+1, N)
+    horizon = paths.shape[0] - 1
+    # Index of the last step the agent is *off* its goal; it arrives one step later.
+    off = ~at_goal
+    last_off = np.where(off.any(axis=0), horizon - np.argmax(off[::-1], axis=0), -1)
+    return np.where(at_goal[-1], last_off + 1, horizon).astype(np.int64)
+
+
+def sum_of_costs(paths: np.ndarray, goals: np.ndarray) -> int:
+    return int(agent_costs(paths, goals).sum())
+
+
+def makespan(paths: np.ndarray, goals: np.ndarray) -> int:
+    """First time from which everyone rests on its goal (the horizon T if never)."""
+    costs = agent_costs(paths, goals)
+    return int(costs.max()) if costs.size else 0
+
+
+def isr(paths: np.ndarray, goals: np.ndarray) -> float:
+    """Individual success rate: share of agents on their goal at the last step."""
+    at_goal = (np.asarray(paths)[-1] == np.asarray(goals)).all(axis=-1)
+    return float(at_goal.mean()) if at_goal.size else 1.0
+
+
+def success(paths: np.ndarray, goals: np.ndarray) -> bool:
+    """All agents on their goals at the last step (CSR for one instance)."""
+    return bool((np.asarray(paths)[-1] == np.asarray(goals)).all())
+
+
+__all__ = [
+    "KINDS",
+    "ValidationReport",
+    "Violation",
+    "agent_costs",
+    "isr",
+    "makespan",
+    "success",
+    "sum_of_costs",
+    "validate_solution",
+]

@@ -1,0 +1,355 @@
+"""LaCAM* (Okumura, AAAI 2023 / IJCAI 2023): lazy constraint addition search over configurations.
+
+The high level is a depth-first search over joint configurations (an open *stack* and an explored
+map keyed by configuration); each high-level node owns a breadth-first queue of low-level
+constraint nodes ("agent i goes to v", added one agent at a time in the node's priority order).
+Popping a low-level node asks PIBT (:func:`panama.evaluation.pibt.set_new_config`) for a successor
+that respects its constraints, so each configuration is expanded lazily, one successor at a time.
+LaCAM* keeps searching after the first solution: a re-discovered configuration adds an edge and a
+Dijkstra-style pass rewrites parent pointers and g-values, nodes with f >= the incumbent are
+pruned, and the search proves optimality when the stack empties. Follows lacam3's ``planner.cpp``
+without its multi-threaded PIBT, SUO scatter and LNS refiner.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from collections import deque
+from typing import Any
+
+import numba
+import numpy as np
+
+from panama.evaluation.baselines import PlanResult
+from panama.evaluation.pibt import Problem, Workspace, prepare, set_new_config
+from panama.maps.grid import GridMap
+
+OBJECTIVES = ("soc", "makespan")  # soc = sum of loss: agent-steps not resting on the goal
+_ROOT_LNODE: tuple[Any, int, int, int] = (None, -1, -1, 0)  # (parent, agent, vertex, depth)
+
+
+@numba.njit(cache=True)
+def _node_stats(q_from, q_to, goal, dist, parent_prio, makespan):
+    """Edge cost q_from -> q_to, h(q_to), PIBT priorities and the agent order of the new node."""
+    n = q_to.shape[0]
+    cost = 0
+    h = 0
+    prio = np.empty(n)
+    for i in range(n):
+        d = dist[i, q_to[i]]
+        h = max(h, d) if makespan else h + d
+        if q_from[i] != goal[i] or q_to[i] != goal[i]:
+            cost += 1
+        prio[i] = parent_prio[i] + 1.0 if d != 0 else parent_prio[i] - np.floor(parent_prio[i])
+    if makespan:
+        cost = 1
+    return cost, h, prio, np.argsort(-prio, kind="mergesort").astype(np.int32)
+
+
+@numba.njit(cache=True)
+def _edge_cost(c1, c2, goal, makespan):
+    if makespan:
+        return 1
+    cost = 0
+    for i in range(c1.shape[0]):
+        if c1[i] != goal[i] or c2[i] != goal[i]:
+            cost += 1
+    return cost
+
+
+class HNode:
+    """A high-level node: one configuration with its lazily grown constraint tree."""
+
+    __slots__ = ("config", "f", "g", "h", "head", "neighbors", "order", "parent", "prio", "tree")
+
+    def __init__(
+        self,
+        config: np.ndarray,
+        parent: HNode | None,
+        g: int,
+        h: int,
+        prio: np.ndarray,
+        order: np.ndarray,
+    ) -> None:
+        self.config = config  # (N,) int32
+        self.parent = parent
+        self.g, self.h, self.f = g, h, g + h
+        self.prio = prio  # (N,) float64
+        self.order = order  # (N,) int32 agents by decreasing priority
+        self.neighbors: list[tuple[HNode, int]] = []  # (node, edge cost), both directions
+        self.tree: list[Any] | None = None  # low-level queue; None = root not yet popped
+        self.head = 0
+
+    def next_lowlevel(self, rng: random.Random, nbr: list[list[int]]) -> Any:
+        """Pop the next constraint node (breadth-first) and enqueue its children; None if done."""
+        if self.tree is None:
+            self.tree, node = [], _ROOT_LNODE
+        elif self.head < len(self.tree):
+            node = self.tree[self.head]
+            self.tree[self.head] = None
+            self.head += 1
+            if self.head > 4096 and 2 * self.head > len(self.tree):
+                del self.tree[: self.head]
+                self.head = 0
+        else:
+            return None
+        depth = node[3]
+        if depth < len(self.config):
+            agent = int(self.order[depth])
+            v = int(self.config[agent])
+            cands = [*nbr[v], v]
+            rng.shuffle(cands)
+            self.tree.extend((node, agent, u, depth + 1) for u in cands)
+        return node
+
+
+class LaCAMSearch:
+    """One LaCAM* run; ``search`` returns when the stack empties or the deadline passes."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        *,
+        seed: int,
+        objective: str,
+        anytime: bool,
+        swap: bool,
+        restart_prob: float,
+        random_insert_prob: float,
+    ) -> None:
+        if objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+        self.p = problem
+        self.makespan_obj = objective == "makespan"
+        self.anytime, self.swap = anytime, swap
+        self.restart_prob, self.random_insert_prob = restart_prob, random_insert_prob
+        self.rng = random.Random(seed)
+        self.ws = Workspace(problem.nbr.shape[0], problem.num_agents, seed)
+        self.nbr = [row[:d].tolist() for row, d in zip(problem.nbr, problem.deg, strict=True)]
+        self.explored: dict[bytes, HNode] = {}
+        self.open: list[HNode] = []  # the DFS stack, top = end
+        self.goal_node: HNode | None = None
+        self.iterations = 0
+        self.first_solution_at: float | None = None
+        self.first_cost: int | None = None
+        self.root = self._new_node(problem.start.copy(), None)
+
+    def _new_node(self, config: np.ndarray, parent: HNode | None) -> HNode:
+        p = self.p
+        if parent is None:
+            prio = p.dist[np.arange(len(config)), config] / (p.nbr.shape[0] + 2.0)
+            cost, h, _, _ = _node_stats(config, config, p.goal, p.dist, prio, self.makespan_obj)
+            order = np.argsort(-prio, kind="stable").astype(np.int32)
+            node = HNode(config, None, 0, int(h), prio, order)
+        else:
+            cost, h, prio, order = _node_stats(
+                parent.config, config, p.goal, p.dist, parent.prio, self.makespan_obj
+            )
+            node = HNode(config, parent, parent.g + int(cost), int(h), prio, order)
+            node.neighbors.append((parent, int(cost)))
+            parent.neighbors.append((node, int(cost)))
+        self.explored[config.tobytes()] = node
+        return node
+
+    def _rewrite(self, h_from: HNode, h_to: HNode) -> None:
+        """Connect h_from - h_to and propagate shorter g-values (Dijkstra on the explored graph)."""
+        if all(n is not h_to for n, _ in h_from.neighbors):
+            cost = int(_edge_cost(h_from.config, h_to.config, self.p.goal, self.makespan_obj))
+            h_from.neighbors.append((h_to, cost))
+            h_to.neighbors.append((h_from, cost))
+        queue = deque([h_from])
+        while queue:
+            n_from = queue.popleft()
+            for n_to, cost in n_from.neighbors:
+                g = n_from.g + cost
+                if g < n_to.g:
+                    n_to.g, n_to.f, n_to.parent = g, g + n_to.h, n_from
+                    queue.append(n_to)
+                    if self.goal_node is not None and n_to.f < self.goal_node.f:
+                        self.open.append(n_to)
+
+    def search(self, deadline: float, t_start: float, max_nodes: int | None) -> bool:
+        """Run until deadline; True if the search space was exhausted (optimal or infeasible)."""
+        p, rng, ws, open_ = self.p, self.rng, self.ws, self.open
+        open_.append(self.root)
+        n = p.num_agents
+        while open_:
+            if time.perf_counter() > deadline:
+                return False
+            if max_nodes is not None and len(self.explored) >= max_nodes:
+                return False
+            self.iterations += 1
+            node = open_[-1]
+            goal_node = self.goal_node
+            if goal_node is not None and rng.random() < self.random_insert_prob:
+                k = rng.randrange(len(open_))
+                open_[k], open_[-1] = open_[-1], open_[k]
+                node = open_[-1]
+            if goal_node is not None and node.f >= goal_node.f:
+                open_.pop()
+                continue
+            if goal_node is None and node.h == 0:
+                self.goal_node = node
+                self.first_solution_at = time.perf_counter() - t_start
+                self.first_cost = node.g
+                if not self.anytime:
+                    return False
+                continue
+            low = node.next_lowlevel(rng, self.nbr)
+            if low is None:
+                open_.pop()
+                continue
+            q_to = np.full(n, -1, dtype=np.int32)
+            while low[1] != -1:
+                q_to[low[1]] = low[2]
+                low = low[0]
+            if not set_new_config(
+                node.config,
+                q_to,
+                node.order,
+                p.nbr,
+                p.deg,
+                p.dist,
+                p.goal,
+                p.tb_base,
+                p.tb_scale,
+                self.swap,
+                ws.occ,
+                ws.cand,
+                ws.aws,
+                ws.rng,
+            ):
+                continue
+            known = self.explored.get(q_to.tobytes())
+            if known is not None:
+                self._rewrite(node, known)
+                open_.append(known if rng.random() >= self.restart_prob else self.root)
+            else:
+                open_.append(self._new_node(q_to, node))
+        return True
+
+    def solution(self) -> np.ndarray | None:
+        """(T+1, N) int32 configurations of the incumbent, or None."""
+        node, configs = self.goal_node, []
+        while node is not None:
+            configs.append(node.config)
+            node = node.parent
+        return np.stack(configs[::-1]) if configs else None
+
+
+_WARM = False
+
+
+def warmup() -> None:
+    """Compile (or load from numba's cache) every kernel once per process, off the clock."""
+    global _WARM
+    if _WARM:
+        return
+    _WARM = True
+    blocked = np.zeros((2, 3), dtype=bool)
+    problem = prepare(blocked, np.array([[0, 0], [0, 2]]), np.array([[0, 2], [0, 0]]))
+    for objective in OBJECTIVES:
+        search = LaCAMSearch(
+            problem,
+            seed=0,
+            objective=objective,
+            anytime=True,
+            swap=True,
+            restart_prob=0.1,
+            random_insert_prob=0.01,
+        )
+        search.search(time.perf_counter() + 60.0, time.perf_counter(), 10_000)
+
+
+def plan_lacam(
+    grid: GridMap | np.ndarray,
+    starts: np.ndarray,
+    goals: np.ndarray,
+    *,
+    time_limit_s: float = 30.0,
+    seed: int = 0,
+    max_steps: int | None = None,
+    sinr: np.ndarray | None = None,
+    objective: str = "soc",
+    anytime: bool = True,
+    swap: bool = True,
+    network_aware: bool = False,
+    restart_prob: float = 0.1,
+    random_insert_prob: float = 0.01,
+    max_nodes: int | None = None,
+) -> PlanResult:
+    """LaCAM*: first solution fast, then refine it until ``time_limit_s`` or proven optimal.
+
+    Args:
+        objective: "soc" (sum of loss, lacam3's default) or "makespan".
+        anytime: False stops at the first solution (plain LaCAM).
+        swap: use PIBT's swap technique in the configuration generator (lacam3 default).
+        network_aware: PIBT breaks distance ties towards higher ``sinr`` cells (lacam_net).
+        restart_prob: chance to push the root instead of a re-discovered node (lacam3: 0.1).
+        random_insert_prob: after the first solution, chance to resume a random open node.
+        max_nodes: cap on explored configurations (memory guard); None = unlimited.
+        max_steps: if given, a best plan longer than this is reported as not solved.
+    """
+    warmup()
+    t0 = time.perf_counter()
+    problem = prepare(grid, starts, goals, sinr if network_aware else None)
+    info: dict[str, Any] = {
+        "planner": "lacam_net" if network_aware else "lacam",
+        "objective": objective,
+        "reachable": problem.reachable,
+    }
+    if not problem.reachable:
+        wall = time.perf_counter() - t0
+        return PlanResult(
+            problem.to_cells(problem.start[None]),
+            False,
+            wall,
+            None,
+            0,
+            {**info, "optimal": False, "reason": "a goal is unreachable"},
+        )
+    search = LaCAMSearch(
+        problem,
+        seed=seed,
+        objective=objective,
+        anytime=anytime,
+        swap=swap,
+        restart_prob=restart_prob,
+        random_insert_prob=random_insert_prob,
+    )
+    exhausted = search.search(t0 + time_limit_s, t0, max_nodes)
+    configs = search.solution()
+    solved = configs is not None
+    if configs is None:
+        configs = problem.start[None]
+        info["reason"] = "proven infeasible" if exhausted else "time limit"
+    elif max_steps is not None and len(configs) - 1 > max_steps:
+        solved = False
+        info["reason"] = f"makespan {len(configs) - 1} exceeds max_steps {max_steps}"
+    goal_node = search.goal_node
+    info.update(
+        iterations=search.iterations,
+        explored=len(search.explored),
+        optimal=bool(exhausted and goal_node is not None),
+        cost=None if goal_node is None else goal_node.g,
+        first_cost=search.first_cost,
+    )
+    return PlanResult(
+        problem.to_cells(configs),
+        solved,
+        time.perf_counter() - t0,
+        search.first_solution_at,
+        len(search.explored),
+        info,
+    )
+
+
+def plan_lacam_net(
+    grid: GridMap | np.ndarray, starts: np.ndarray, goals: np.ndarray, **kwargs: Any
+) -> PlanResult:
+    """LaCAM* whose PIBT prefers higher-SINR cells among equally short moves."""
+    return plan_lacam(grid, starts, goals, network_aware=True, **kwargs)
+
+
+__all__ = ["OBJECTIVES", "HNode", "LaCAMSearch", "plan_lacam", "plan_lacam_net", "warmup"]
