@@ -1,0 +1,117 @@
+"""`build_network`: the NetworkView the env sees of D-Net (panama.wireless.interface).
+
+Only the exposed normalised map and per-position link reports cross this boundary; sites, sectors
+and powers stay in the twin. `measure` is called every env step, so it is a single gather from
+flat tensors cached per device.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from panama.wireless.config import WirelessConfig
+from panama.wireless.exposure import apply_exposure
+from panama.wireless.interface import LinkReport
+from panama.wireless.twin import NetworkTwin, get_twin
+
+
+class WirelessNetwork:
+    """NetworkView over a cached NetworkTwin (implements `exposed_map`, `measure`)."""
+
+    def __init__(self, twin: NetworkTwin) -> None:
+        self._twin = twin
+        self._shape = twin.free.shape
+        self._exposed = apply_exposure(twin.sinr_norm, twin.free, twin.cfg.exposure)
+        self._flat = {
+            "sinr_db": np.ascontiguousarray(twin.sinr_db.ravel(), dtype=np.float32),
+            "rate_bps": np.ascontiguousarray(twin.rate_bps.ravel(), dtype=np.float32),
+            "blackout": np.ascontiguousarray(twin.blackout.ravel()),
+        }
+        self._device_cache: dict[torch.device, tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = {}
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self._shape
+
+    @property
+    def twin(self) -> NetworkTwin:
+        """D-Net internals (for evaluation and plots); the learner must not read this."""
+        return self._twin
+
+    def exposed_map(self) -> np.ndarray:
+        """(H, W) float32 read-only normalised SINR in [0, 1] after exposure, 0 on obstacles."""
+        return self._exposed
+
+    def _tensors(self, device: torch.device) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        cached = self._device_cache.get(device)
+        if cached is None:
+            cached = tuple(
+                torch.from_numpy(self._flat[k].copy()).to(device)
+                for k in ("sinr_db", "rate_bps", "blackout")
+            )
+            self._device_cache[device] = cached
+        return cached
+
+    def measure(self, pos: torch.Tensor) -> LinkReport:
+        """Link report at (..., 2) int64 in-map (row, col) positions, on `pos.device`.
+
+        SINR/rate/blackout are the twin's true values (not the exposed map): D-Net reports them
+        for rewards and metrics; rate is 0 already below −6.934 dB, blackout only below κ.
+        """
+        sinr, rate, black = self._tensors(pos.device)
+        flat = pos[..., 0] * self._shape[1] + pos[..., 1]
+        return LinkReport(sinr[flat], rate[flat], black[flat])
+
+    def report_paths(
+        self, paths: np.ndarray | torch.Tensor, valid: np.ndarray | torch.Tensor | None = None
+    ) -> dict[str, np.ndarray]:
+        """Per-step and per-agent link quality along agents' paths (used by evaluation).
+
+        Args:
+            paths: (T, N, 2) int (row, col) of each agent at each step.
+            valid: optional (T, N) bool, steps to count (e.g. before an agent finished).
+
+        Returns:
+            sinr_db, rate_bps (T, N) float32, blackout (T, N) bool; per agent (N,):
+            mean_sinr_db (mean of dB values over valid steps, NaN if none), min_sinr_db,
+            mean_rate_bps, blackout_steps (int64).
+        """
+        p = paths.detach().cpu().numpy() if isinstance(paths, torch.Tensor) else np.asarray(paths)
+        p = p.astype(np.int64)
+        if p.ndim != 3 or p.shape[-1] != 2:
+            raise ValueError(f"paths must have shape (T, N, 2), got {p.shape}")
+        flat = p[..., 0] * self._shape[1] + p[..., 1]  # (T, N)
+        sinr = self._flat["sinr_db"][flat]
+        rate = self._flat["rate_bps"][flat]
+        black = self._flat["blackout"][flat]
+        if valid is None:
+            v = np.ones(flat.shape, dtype=bool)
+        else:
+            v = (
+                valid.detach().cpu().numpy()
+                if isinstance(valid, torch.Tensor)
+                else np.asarray(valid)
+            )
+            v = v.astype(bool).reshape(flat.shape)
+        n_valid = v.sum(axis=0)  # (N,)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean_sinr = np.where(n_valid > 0, np.where(v, sinr, 0.0).sum(0) / n_valid, np.nan)
+            mean_rate = np.where(n_valid > 0, np.where(v, rate, 0.0).sum(0) / n_valid, np.nan)
+        min_sinr = np.where(n_valid > 0, np.where(v, sinr, np.inf).min(axis=0), np.nan)
+        return {
+            "sinr_db": sinr,
+            "rate_bps": rate,
+            "blackout": black,
+            "mean_sinr_db": mean_sinr.astype(np.float32),
+            "min_sinr_db": min_sinr.astype(np.float32),
+            "mean_rate_bps": mean_rate.astype(np.float32),
+            "blackout_steps": (black & v).sum(axis=0).astype(np.int64),
+        }
+
+
+def build_network(
+    grid: object, cfg: WirelessConfig | None = None, seed: int = 0
+) -> WirelessNetwork:
+    """NetworkView for a map (GridMap or (H, W) bool array), cached per (map, config, seed)."""
+    return WirelessNetwork(get_twin(grid, cfg, seed))

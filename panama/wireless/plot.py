@@ -1,0 +1,124 @@
+"""SINR heat map with sites, sector boresights and blackout cells (matplotlib imported lazily).
+
+python -m panama.wireless.plot --map warehouse-10-20-10-2-1 --out docs/img/sinr_warehouse.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from panama.wireless.config import WirelessConfig
+from panama.wireless.twin import NetworkTwin, get_twin
+
+
+def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> Path:
+    """Write a PNG of the twin's SINR map; returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    dep = twin.deployment
+    cell = dep.cell_size_m
+    h, w = twin.free.shape
+    sites = np.asarray(dep.sites, dtype=np.float64) / cell  # (I, 2) in cell units (x, y)
+    # Extent in cell units with cell (r, c) spanning [c, c+1) x [r, r+1); include off-map sites.
+    x_lo, x_hi = min(0.0, sites[:, 0].min() - 3), max(float(w), sites[:, 0].max() + 3)
+    y_lo, y_hi = min(0.0, sites[:, 1].min() - 3), max(float(h), sites[:, 1].max() + 3)
+    span = max(x_hi - x_lo, y_hi - y_lo)
+    arrow = 0.06 * span
+
+    aspect = (y_hi - y_lo) / (x_hi - x_lo)
+    fig_w = 11.0
+    fig, ax = plt.subplots(figsize=(fig_w, max(3.5, fig_w * aspect * 0.9 + 1.2)), dpi=130)
+    sinr = np.ma.masked_where(~twin.free, twin.sinr_db)
+    lo, hi = twin.cfg.sinr_norm.lo_db, twin.cfg.sinr_norm.hi_db
+    img = ax.imshow(
+        sinr, cmap="viridis", vmin=lo, vmax=hi, extent=(0, w, h, 0), interpolation="nearest"
+    )
+    ax.imshow(
+        np.where(twin.free, np.nan, 1.0),
+        cmap=ListedColormap(["#5a5a5a"]),
+        extent=(0, w, h, 0),
+        interpolation="nearest",
+    )
+    br, bc = np.nonzero(twin.blackout)
+    ax.scatter(
+        bc + 0.5,
+        br + 0.5,
+        marker="x",
+        s=4,
+        linewidths=0.5,
+        c="#ff3030",
+        label=f"blackout (SINR < {twin.cfg.kappa_db:g} dB)",
+    )
+    bore = np.radians(np.asarray(dep.sector_boresights_deg, dtype=np.float64))
+    for i, (x, y) in enumerate(sites):
+        ax.plot(x, y, marker="^", ms=9, c="white", mec="black", zorder=5)
+        for b in bore:  # +y is the row direction, i.e. downward in the picture
+            ax.annotate(
+                "",
+                xy=(x + arrow * np.cos(b), y + arrow * np.sin(b)),
+                xytext=(x, y),
+                arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.2},
+                zorder=4,
+            )
+        ax.text(x, y - 0.03 * span, f"site {i}", ha="center", va="bottom", fontsize=8)
+    ax.set_xlim(x_lo, x_hi)
+    ax.set_ylim(y_hi, y_lo)
+    ax.set_xlabel(f"column (x = (col + 0.5)·{cell:g} m)")
+    ax.set_ylabel(f"row (y = (row + 0.5)·{cell:g} m)")
+    s = twin.summary()
+    ax.set_title(
+        title
+        or (
+            f"{twin.name}: SINR, {twin.cfg.pathloss.scenario}, {twin.cfg.los_mode} LoS, "
+            f"seed {twin.seed} — blackout {100 * s['blackout_share']:.1f}%, "
+            f"p10/p50/p90 {s['p10_db']:.1f}/{s['p50_db']:.1f}/{s['p90_db']:.1f} dB"
+        ),
+        fontsize=9,
+    )
+    fig.colorbar(img, ax=ax, label="SINR [dB]", fraction=0.03, pad=0.02)
+    ax.legend(loc="lower right", fontsize=7, markerscale=3, framealpha=0.8)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--map", default="warehouse-10-20-10-2-1", help="map family name or .map")
+    parser.add_argument("--out", default="docs/img/sinr_warehouse.png")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--scenario", default=None, help="path-loss scenario override")
+    parser.add_argument(
+        "--los-mode", default=None, help="raycast | all_los | all_nlos | stochastic"
+    )
+    args = parser.parse_args(argv)
+
+    from panama.maps import make_map
+
+    cfg = WirelessConfig()
+    if args.scenario or args.los_mode:
+        from dataclasses import replace
+
+        cfg = replace(cfg, los_mode=args.los_mode or cfg.los_mode)
+        if args.scenario:
+            cfg = replace(cfg, pathloss=replace(cfg.pathloss, scenario=args.scenario))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        twin = get_twin(make_map(args.map, seed=args.seed), cfg, args.seed)
+    path = plot_twin(twin, args.out)
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,270 @@
+"""NetworkTwin: the per-cell SINR map of one (map, deployment, seed), computed once and cached.
+
+Stages (timed in `NetworkTwin.timings`): geometry, LoS (ray-cast / stochastic / fixed), shadowing,
+link budget (path loss + antenna + SINR), link (CQI, rate, normalisation, blackout).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections import OrderedDict
+from dataclasses import replace
+
+import numpy as np
+
+from panama.wireless.budget import link_budget, site_geometry
+from panama.wireless.config import DeploymentConfig, WirelessConfig
+from panama.wireless.deployment import default_deployment
+from panama.wireless.link import blackout_mask, normalize_sinr, rate_bps
+from panama.wireless.pathloss import SCENARIOS, los_probability
+from panama.wireless.raycast import los_and_runs
+from panama.wireless.shadowing import gaussian_fields, site_fields
+
+_CACHE: OrderedDict[tuple[str, str, int], NetworkTwin] = OrderedDict()
+_CACHE_SIZE = 32
+_WARNED: set[tuple[str, float]] = set()
+
+# Independent random streams of one twin, so changing e.g. the LoS mode keeps the shadowing.
+_STREAM_SHADOW_LOS, _STREAM_SHADOW_NLOS, _STREAM_LOS_FIELD = 1, 2, 3
+
+
+def _as_blocked(grid: object) -> tuple[np.ndarray, str, str | None]:
+    """GridMap or (H, W) bool array -> (blocked, name, content hash or None)."""
+    blocked = getattr(grid, "blocked", None)
+    if blocked is not None:
+        return (
+            np.asarray(blocked, dtype=bool),
+            str(getattr(grid, "name", "grid")),
+            grid.content_hash,
+        )
+    arr = np.asarray(grid, dtype=bool)
+    if arr.ndim != 2 or 0 in arr.shape:
+        raise ValueError(
+            f"grid must be a GridMap or a non-empty (H, W) bool array, got {arr.shape}"
+        )
+    return arr, "grid", None
+
+
+def _content_hash(blocked: np.ndarray) -> str:
+    import hashlib
+
+    digest = hashlib.sha1(np.asarray(blocked.shape, dtype=np.int64).tobytes())
+    digest.update(np.packbits(blocked).tobytes())
+    return digest.hexdigest()
+
+
+def warn_validity(cfg: WirelessConfig) -> None:
+    """Warn once per (scenario, hBS) when the BS height is outside the scenario's validity."""
+    name = cfg.pathloss.scenario
+    lo, hi = SCENARIOS[name].h_bs_range_m
+    key = (name, cfg.h_bs_m)
+    if (cfg.h_bs_m < lo or cfg.h_bs_m > hi) and key not in _WARNED:
+        _WARNED.add(key)
+        warnings.warn(
+            f"path-loss scenario {name!r} is defined for hBS in [{lo:g}, {hi:g}] m; "
+            f"hBS = {cfg.h_bs_m:g} m is outside its validity (kept as configured, dnet.md §1.6)",
+            UserWarning,
+            stacklevel=3,
+        )
+
+
+def _norm_cdf(x: np.ndarray) -> np.ndarray:
+    erf = np.frompyfunc(math.erf, 1, 1)
+    return 0.5 * (1.0 + erf(x / math.sqrt(2.0)).astype(np.float64))
+
+
+class NetworkTwin:
+    """Per-cell downlink quality of a tri-sector deployment over a grid map.
+
+    Attributes (H, W arrays, read-only; values on obstacle cells are computed but meaningless):
+        sinr_db: float64 SINR of the serving sector.
+        sinr_norm: float64 normalised SINR in [0, 1], zero on obstacles.
+        serving: int64 serving sector index (len(boresights)·site + sector).
+        rate_bps: float64 rate from the CQI table.
+        blackout: bool SINR < κ, False on obstacles.
+        los: (I, H, W) bool LoS per site; runs: (I, H, W) int32 obstacle runs crossed.
+        prx_dbm: (S, H, W) float64 received power per sector.
+        free: bool free cells. timings: seconds per stage.
+    """
+
+    def __init__(self, grid: object, cfg: WirelessConfig | None = None, seed: int = 0) -> None:
+        cfg = cfg if cfg is not None else WirelessConfig()
+        blocked, name, _ = _as_blocked(grid)
+        self.cfg = cfg
+        self.seed = int(seed)
+        self.name = name
+        self.deployment: DeploymentConfig = cfg.deployment or default_deployment(blocked, name)
+        warn_validity(cfg)
+        self.timings: dict[str, float] = {}
+        self._compute(blocked)
+
+    def _tick(self, stage: str, t0: float) -> float:
+        t1 = time.perf_counter()
+        self.timings[stage] = self.timings.get(stage, 0.0) + (t1 - t0)
+        return t1
+
+    def _compute(self, blocked: np.ndarray) -> None:
+        cfg, dep = self.cfg, self.deployment
+        h, w = blocked.shape
+        cell = dep.cell_size_m
+        n_sites = dep.num_sites
+        t = time.perf_counter()
+        rows, cols = np.divmod(np.arange(h * w), w)
+        ue_xy = np.stack([(cols + 0.5) * cell, (rows + 0.5) * cell], axis=1)  # (P, 2) metres
+        d2d, _ = site_geometry(ue_xy, dep)  # (I, P)
+        free = ~blocked
+        t = self._tick("geometry", t)
+
+        los, runs = self._los(blocked, d2d)  # (I, P) each
+        t = self._tick("los", t)
+
+        extra = runs * cfg.penetration_loss_db  # (I, P) dB
+        sh = cfg.shadowing
+        if sh.enabled:
+            pad = sh.embed_pad
+            x_los = site_fields(
+                n_sites,
+                h,
+                w,
+                cell,
+                sh.sigma_los_db,
+                sh.dcorr_los_m,
+                self._rng(_STREAM_SHADOW_LOS),
+                sh.inter_site_rho,
+                pad,
+            )
+            x_nlos = site_fields(
+                n_sites,
+                h,
+                w,
+                cell,
+                sh.sigma_nlos_db,
+                sh.dcorr_nlos_m,
+                self._rng(_STREAM_SHADOW_NLOS),
+                sh.inter_site_rho,
+                pad,
+            )
+            extra = extra + np.where(los, x_los.reshape(n_sites, -1), x_nlos.reshape(n_sites, -1))
+        t = self._tick("shadowing", t)
+
+        lb = link_budget(ue_xy, cfg, dep, los, extra)
+        t = self._tick("link_budget", t)
+
+        sinr = lb.sinr_db
+        norm = cfg.sinr_norm
+        if norm.mode == "fixed":
+            s_norm = normalize_sinr(sinr, norm.lo_db, norm.hi_db)
+        else:
+            f = free.ravel()
+            lo, hi = (sinr[f].min(), sinr[f].max()) if f.any() else (0.0, 1.0)
+            s_norm = normalize_sinr(sinr, lo, hi if hi > lo else lo + 1.0)
+        s_norm = np.where(free.ravel(), s_norm, 0.0)
+        rate = rate_bps(sinr, cfg.bandwidth_hz, cfg.cqi_table, cfg.rate_overhead)
+        black = blackout_mask(sinr, cfg.kappa_db) & free.ravel()
+        self._tick("link", t)
+
+        shape = (h, w)
+        self.free = _ro(free)
+        self.sinr_db = _ro(sinr.reshape(shape))
+        self.sinr_norm = _ro(s_norm.reshape(shape))
+        self.serving = _ro(lb.serving.reshape(shape))
+        self.rate_bps = _ro(rate.reshape(shape))
+        self.blackout = _ro(black.reshape(shape))
+        self.los = _ro(los.reshape(n_sites, h, w))
+        self.runs = _ro(runs.reshape(n_sites, h, w))
+        self.prx_dbm = _ro(lb.prx_dbm.reshape(-1, h, w))
+
+    def _rng(self, stream: int) -> np.random.Generator:
+        return np.random.default_rng([self.seed, stream])
+
+    def _los(self, blocked: np.ndarray, d2d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """LoS (I, P) bool and obstacle runs (I, P) int32 for the configured LoS mode."""
+        cfg, dep = self.cfg, self.deployment
+        n_sites, n_cells = d2d.shape
+        runs = np.zeros((n_sites, n_cells), dtype=np.int32)
+        if cfg.los_mode == "all_los":
+            return np.ones((n_sites, n_cells), dtype=bool), runs
+        if cfg.los_mode == "all_nlos":
+            return np.zeros((n_sites, n_cells), dtype=bool), runs
+        if cfg.los_mode == "stochastic":
+            return self._stochastic_los(blocked.shape, d2d), runs
+        los = np.zeros((n_sites, n_cells), dtype=bool)
+        free_idx = np.flatnonzero(~blocked.ravel())
+        targets = np.stack(np.divmod(free_idx, blocked.shape[1]), axis=1)  # (F, 2) row, col
+        for i, (x_m, y_m) in enumerate(dep.sites):
+            los_i, runs_i = los_and_runs(
+                blocked,
+                (x_m / dep.cell_size_m, y_m / dep.cell_size_m),
+                cfg.h_bs_m,
+                cfg.h_ut_m,
+                cfg.obstacle_height_m,
+                targets,
+                cfg.raycast_step_cells,
+            )
+            los[i, free_idx] = los_i
+            runs[i, free_idx] = runs_i
+        return los, runs
+
+    def _stochastic_los(self, shape: tuple[int, int], d2d: np.ndarray) -> np.ndarray:
+        """38.901 §7.6.3.1 spatial consistency: LoS where Φ(G(x)) < P_LOS(d2D), G a unit field."""
+        cfg, dep = self.cfg, self.deployment
+        params = cfg.pathloss.model_params()
+        scen = SCENARIOS[cfg.pathloss.scenario]
+        dcorr = scen.los_dcorr_m
+        if "d_clutter_m" in dict(scen.defaults):
+            dcorr = {**dict(scen.defaults), **params}["d_clutter_m"] / 2.0
+        g = gaussian_fields(
+            dep.num_sites,
+            shape[0],
+            shape[1],
+            dep.cell_size_m,
+            dcorr,
+            self._rng(_STREAM_LOS_FIELD),
+            cfg.shadowing.embed_pad,
+        )
+        p_los = los_probability(cfg.pathloss.scenario, d2d, cfg.h_bs_m, cfg.h_ut_m, **params)
+        return _norm_cdf(g.reshape(dep.num_sites, -1)) < p_los
+
+    def summary(self) -> dict[str, float]:
+        """Blackout share and SINR percentiles over free cells (what docs/wireless.md quotes)."""
+        s = self.sinr_db[self.free]
+        p10, p50, p90 = np.percentile(s, [10, 50, 90])
+        return {
+            "blackout_share": float(self.blackout[self.free].mean()),
+            "p10_db": float(p10),
+            "p50_db": float(p50),
+            "p90_db": float(p90),
+            "spread_db": float(p90 - p10),
+            "zero_rate_share": float((self.rate_bps[self.free] == 0).mean()),
+        }
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def get_twin(grid: object, cfg: WirelessConfig | None = None, seed: int = 0) -> NetworkTwin:
+    """NetworkTwin cached per (map content hash, config incl. resolved deployment, seed)."""
+    cfg = cfg if cfg is not None else WirelessConfig()
+    blocked, name, chash = _as_blocked(grid)
+    if cfg.deployment is None:
+        cfg = replace(cfg, deployment=default_deployment(blocked, name))
+    key = (chash or _content_hash(blocked), cfg.cache_key(), int(seed))
+    twin = _CACHE.get(key)
+    if twin is None:
+        twin = NetworkTwin(grid, cfg, seed)
+        twin.name = name
+        _CACHE[key] = twin
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    else:
+        _CACHE.move_to_end(key)
+    return twin
+
+
+def clear_cache() -> None:
+    _CACHE.clear()
