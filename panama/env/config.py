@@ -1,0 +1,164 @@
+"""Typed configuration of the environment and its rewards (defaults from design §2 and §4).
+
+Plain (not frozen) dataclasses so Hydra/OmegaConf can merge overrides into them; the env never
+writes into them (``PanamaEnv.set_stage`` builds a new config with ``dataclasses.replace``).
+Lists rather than tuples for the same reason. ``__post_init__`` raises ValueError naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # panama.wireless is imported lazily, only when the network is on
+    from panama.wireless.config import WirelessConfig
+
+
+def _number(owner: str, name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{owner}.{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _int(owner: str, name: str, value: Any, lo: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        raise ValueError(f"{owner}.{name} must be an int >= {lo}, got {value!r}")
+    return value
+
+
+@dataclass
+class RewardConfig:
+    """Per-agent reward weights (design §2 table); each term is reported separately.
+
+    Attributes:
+        goal: paid once, on the first arrival at the agent's goal in an episode.
+        time: paid by every agent every step.
+        collision: paid when the agent's move was blocked (obstacle, map edge or conflict).
+        pbrs_beta: potential scale β, Φ(s) = −β·d(s, goal); the term is γ·Φ(s') − Φ(s).
+        gamma: discount γ of the shaping term (match the learner's γ).
+        path_conflict: paid when the agent ends on a cell of a higher-priority agent's
+            communicated path (the cells marked in its own intentions channel).
+        network: times (1 − normalized SINR at the agent's new cell); only with the network on.
+    """
+
+    goal: float = 2.0
+    time: float = -0.01
+    collision: float = -1.0
+    pbrs_beta: float = 0.23
+    gamma: float = 0.99
+    path_conflict: float = -1.0
+    network: float = -0.4
+
+    def __post_init__(self) -> None:
+        for name in ("goal", "time", "collision", "pbrs_beta", "gamma", "path_conflict",
+                     "network"):
+            _number("RewardConfig", name, getattr(self, name))
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"RewardConfig.gamma must be in (0, 1], got {self.gamma}")
+        if self.pbrs_beta < 0.0:
+            raise ValueError(f"RewardConfig.pbrs_beta must be >= 0, got {self.pbrs_beta}")
+
+
+@dataclass
+class EnvConfig:
+    """Everything that defines one PANAMA environment.
+
+    Attributes:
+        map: a map family name (``"random-32-32-10"``, ``"room-32-32-4"``,
+            ``"warehouse-10-20-10-2-1"``, ...; fresh seeded instances) or a MovingAI ``.map`` path.
+        num_agents: N, fixed per env instance (a new N needs a new env).
+        max_steps: episode time limit (truncation).
+        fov_radius: r; the spatial observation is (2r+1)×(2r+1).
+        waypoints: k planned cells in the vector observation.
+        comm_steps: m planned cells each agent broadcasts as its intention.
+        comm_range_factor: intentions are heard within Chebyshev range
+            ``floor(comm_range_factor * fov_radius)``.
+        swap_fraction: share of agent pairs (2k, 2k+1) generated as swapped (head-on) pairs.
+        map_pool_size: generated map instances kept per env (fields and SINR maps are cached per
+            instance); a ``.map`` path or a scenario uses its single map.
+        scenario: a MovingAI ``.scen`` path; the first ``num_agents`` agents are used every
+            episode (their map is ``map`` if it is a ``.map`` path, else found beside the file).
+        starts / goals: explicit (row, col) starts and goals, used every episode (on the first
+            pool map); both or neither.
+        network: turn D-Net on (SINR channel, network reward, link metrics).
+        wireless: D-Net parameters; ``None`` = ``panama.wireless.WirelessConfig()`` defaults.
+        reward: reward weights.
+        seed: default seed (pool generation and episode sampling); ``env.set_seed`` overrides.
+        field_cache_mb: bound of the process-wide cache of distance fields and successor tables.
+    """
+
+    map: str = "random-32-32-10"
+    num_agents: int = 8
+    max_steps: int = 200
+    fov_radius: int = 7
+    waypoints: int = 5
+    comm_steps: int = 5
+    comm_range_factor: float = 2.0
+    swap_fraction: float = 1.0
+    map_pool_size: int = 8
+    scenario: str | None = None
+    starts: list[list[int]] | None = None
+    goals: list[list[int]] | None = None
+    network: bool = False
+    wireless: WirelessConfig | None = None
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    seed: int = 0
+    field_cache_mb: int = 512
+
+    def __post_init__(self) -> None:
+        owner = "EnvConfig"
+        if not isinstance(self.map, str) or not self.map:
+            raise ValueError(f"{owner}.map must be a family name or a .map path, got {self.map!r}")
+        _int(owner, "num_agents", self.num_agents, 1)
+        _int(owner, "max_steps", self.max_steps, 1)
+        _int(owner, "fov_radius", self.fov_radius, 1)
+        _int(owner, "waypoints", self.waypoints, 1)
+        _int(owner, "comm_steps", self.comm_steps, 1)
+        _int(owner, "map_pool_size", self.map_pool_size, 1)
+        _int(owner, "seed", self.seed, 0)
+        _int(owner, "field_cache_mb", self.field_cache_mb, 1)
+        if _number(owner, "comm_range_factor", self.comm_range_factor) < 0:
+            raise ValueError(f"{owner}.comm_range_factor must be >= 0, got {self.comm_range_factor}")
+        if not 0.0 <= _number(owner, "swap_fraction", self.swap_fraction) <= 1.0:
+            raise ValueError(f"{owner}.swap_fraction must be in [0, 1], got {self.swap_fraction}")
+        if not isinstance(self.network, bool):
+            raise ValueError(f"{owner}.network must be a bool, got {self.network!r}")
+        if isinstance(self.reward, Mapping):
+            self.reward = RewardConfig(**self.reward)
+        if not isinstance(self.reward, RewardConfig):
+            raise ValueError(f"{owner}.reward must be a RewardConfig, got {type(self.reward)}")
+        if isinstance(self.wireless, Mapping):
+            from panama.wireless.config import WirelessConfig
+
+            self.wireless = WirelessConfig(**self.wireless)
+        if (self.starts is None) != (self.goals is None):
+            raise ValueError(f"{owner}.starts and {owner}.goals must be given together")
+        if self.starts is not None:
+            if self.scenario is not None:
+                raise ValueError(f"{owner}: give either scenario or starts/goals, not both")
+            for name in ("starts", "goals"):
+                cells = getattr(self, name)
+                if len(cells) != self.num_agents or any(len(c) != 2 for c in cells):
+                    raise ValueError(
+                        f"{owner}.{name} must list num_agents={self.num_agents} (row, col) pairs"
+                    )
+
+    @property
+    def view_size(self) -> int:
+        """V = 2r + 1, the side of the spatial observation."""
+        return 2 * self.fov_radius + 1
+
+    @property
+    def vector_size(self) -> int:
+        """3 + 2k: goal offset, reached flag, k planned offsets."""
+        return 3 + 2 * self.waypoints
+
+    @property
+    def comm_range(self) -> int:
+        """Chebyshev range within which intentions are heard."""
+        return math.floor(self.comm_range_factor * self.fov_radius + 1e-9)
+
+
+__all__ = ["EnvConfig", "RewardConfig"]

@@ -1,0 +1,387 @@
+"""PanamaEnv: the batched multi-agent path-finding env (TorchRL EnvBase), glue over pure pieces."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Categorical, Composite
+from torchrl.envs import EnvBase
+
+from panama.env import keys
+from panama.env.config import EnvConfig
+from panama.env.conflicts import action_deltas, resolve_moves
+from panama.env.fields import FIELD_STORE, planned_cells
+from panama.env.generator import InstanceGenerator, make_generator
+from panama.env.metrics import episode_spec, episode_values, info_spec
+from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables
+from panama.env.observer import Observer
+from panama.env.priority import priority_ranks
+from panama.env.reward import RewardFn
+from panama.env.types import EnvState
+from panama.maps import GridMap
+
+_CLAIM_FREE = torch.iinfo(torch.int64).max
+# Changing these changes specs or the observer: build a new env instead.
+_FIXED_FIELDS = ("num_agents", "fov_radius", "waypoints", "comm_steps", "comm_range_factor",
+                 "network")
+_POOL_FIELDS = ("map", "map_pool_size", "swap_fraction", "scenario", "starts", "goals",
+                "wireless")
+
+
+class PanamaEnv(EnvBase):
+    """B independent MAPF episodes of N agents on one map family, stepped as one batch.
+
+    Observation (group "agents"; *B = batch_size, V = 2r + 1):
+        ("agents", "observation", "spatial") float32 (*B, N, 4, V, V): obstacles (1 off the map),
+            other agents, intentions of higher-priority agents, normalized SINR (0 if network off).
+        ("agents", "observation", "vector") float32 (*B, N, 3 + 2k): goal offset / max(H, W),
+            on-goal flag, offsets of the next k planned cells / max(H, W) (padded with the goal).
+        Also ("agents", "reward_terms", name) (*B, N, 1), ("agents", "info", ...) (*B, N) and
+        ("episode", ...) (*B, 1) metrics; see docs/env.md.
+    Action: ("agents", "action") int64 (*B, N) in {0 stay, 1 up, 2 down, 3 left, 4 right}.
+    Reward: ("agents", "reward") float32 (*B, N, 1), the sum of the RewardConfig terms.
+    Termination: "terminated" (*B, 1) when all agents stand on their goals; "truncated" at
+        max_steps; ("agents", "done" | "terminated" | "truncated") (*B, N, 1) broadcast them.
+
+    Example:
+        >>> env = PanamaEnv(EnvConfig(map="random-32-32-10", num_agents=8), batch_size=[4])
+        >>> td = env.reset()
+        >>> td["agents", "action"] = torch.randint(0, 5, (4, 8))
+        >>> td = env.step(td)
+        >>> td["next", "agents", "reward"].shape  # torch.Size([4, 8, 1])
+
+    Args:
+        cfg: the configuration (defaults: ``EnvConfig()``).
+        batch_size: () or (B,) (any shape works; it is flattened internally).
+        device: where every tensor lives.
+        seed: seed of the map pool and of episode sampling (default ``cfg.seed``).
+        generator: where episodes come from (default from the config, see generator.py).
+        network_builder: ``(grid, seed) -> NetworkView`` (default ``panama.wireless``).
+    """
+
+    def __init__(self, cfg: EnvConfig | None = None, *, batch_size: Sequence[int] = (),
+                 device: torch.device | str = "cpu", seed: int | None = None,
+                 generator: InstanceGenerator | None = None,
+                 network_builder: NetworkBuilder | None = None) -> None:
+        cfg = EnvConfig() if cfg is None else cfg
+        super().__init__(device=device, batch_size=torch.Size(batch_size))
+        self.cfg = cfg
+        self.num_agents = cfg.num_agents
+        self.group_map = {keys.AGENTS: [f"agent_{i}" for i in range(cfg.num_agents)]}
+        self._nb = max(1, self.batch_size.numel())
+        self._plan_len = max(cfg.waypoints, cfg.comm_steps)
+        self._generator = make_generator(cfg) if generator is None else generator
+        if self._generator.num_agents != cfg.num_agents:
+            raise ValueError(f"generator has {self._generator.num_agents} agents, config "
+                             f"{cfg.num_agents}")
+        self._network_builder = network_builder
+        self._deltas = action_deltas(self.device)
+        self._state: EnvState | None = None
+        self._observer: Observer | None = None
+        self._stage_pending = False
+        self._seed = cfg.seed if seed is None else int(seed)
+        self._rng = np.random.default_rng(self._seed)
+        FIELD_STORE.max_bytes = max(FIELD_STORE.max_bytes, cfg.field_cache_mb * 2**20)
+        self._reward = RewardFn(cfg.reward, cfg.num_agents, cfg.network, self.device)
+        self._load_pool(self._seed)
+        self._make_specs()
+
+    # --------------------------------------------------------------------------- properties
+    @property
+    def pool(self) -> list[GridMap]:
+        """The map instances episodes are drawn from."""
+        return list(self._pool)
+
+    @property
+    def max_steps(self) -> int:
+        return self.cfg.max_steps
+
+    @property
+    def state(self) -> EnvState:
+        """The internal state (read-only use; see ``set_state`` to write one)."""
+        if self._state is None:
+            raise RuntimeError("call reset() first")
+        return self._state
+
+    @property
+    def observer(self) -> Observer:
+        assert self._observer is not None
+        return self._observer
+
+    @property
+    def links(self) -> LinkTables | None:
+        """Per-cell link tables of the pool maps (network on), else None."""
+        return self._links
+
+    # ------------------------------------------------------------------------------- set-up
+    def _load_pool(self, seed: int) -> None:
+        cfg = self.cfg
+        pool = self._generator.build_pool(seed)
+        shapes = {g.shape for g in pool}
+        if len(shapes) != 1:
+            raise ValueError(f"all pool maps must have one size, got {sorted(shapes)}")
+        (h, w), = shapes
+        self._pool = pool
+        blocked = torch.as_tensor(np.stack([g.blocked for g in pool]))  # (P, H, W) bool
+        self._links: LinkTables | None = None
+        sinr = torch.zeros(blocked.shape, dtype=torch.float32)
+        if cfg.network:
+            builder = self._network_builder or default_builder(cfg.wireless)
+            self._links = link_tables(pool, seed, builder, self.device)
+            sinr = self._links.exposed.cpu()
+        if self._observer is None or (self._observer.h, self._observer.w) != (h, w):
+            self._observer = Observer(cfg.num_agents, h, w, cfg.fov_radius, cfg.waypoints,
+                                      cfg.comm_steps, cfg.comm_range, self.device)
+            self._state = None
+        self.height, self.width = h, w
+        self._static = self.observer.static_layers(blocked, sinr)  # (P, 2, Hp, Wp)
+        self._pool_free = (~blocked).reshape(len(pool), h * w).to(self.device)  # (P, H*W)
+        self._pool_seed = seed
+
+    def _make_specs(self) -> None:
+        bs, n, dev = self.batch_size, self.num_agents, self.device
+        lead = (*bs, n)
+        net = self.cfg.network
+        self.observation_spec = Composite(
+            {keys.AGENTS: Composite(observation=self.observer.spec(bs),
+                                    reward_terms=self._reward.terms_spec(bs),
+                                    info=info_spec(bs, n, net, dev), shape=lead, device=dev),
+             keys.EPISODE: episode_spec(bs, net, dev)},
+            shape=bs, device=dev)
+        self.action_spec = Composite(
+            {keys.AGENTS: Composite(action=Categorical(5, shape=lead, dtype=torch.int64,
+                                                       device=dev), shape=lead, device=dev)},
+            shape=bs, device=dev)
+        self.reward_spec = self._reward.reward_spec(bs)
+
+        def flag(*shape: int) -> Categorical:
+            return Categorical(2, shape=shape, dtype=torch.bool, device=dev)
+
+        self.done_spec = Composite(
+            done=flag(*bs, 1), terminated=flag(*bs, 1), truncated=flag(*bs, 1),
+            **{keys.AGENTS: Composite(done=flag(*lead, 1), terminated=flag(*lead, 1),
+                                      truncated=flag(*lead, 1), shape=lead, device=dev)},
+            shape=bs, device=dev)
+
+    def _allocate(self) -> None:
+        b, n, hw = self._nb, self.num_agents, self.height * self.width
+        self._state = EnvState.empty(b, n, hw, self._plan_len, self.device)
+        self._occ = torch.full((b, hw), -1, dtype=torch.int64, device=self.device)
+        self._claim = torch.full((b, hw), _CLAIM_FREE, dtype=torch.int64, device=self.device)
+        self.observer.allocate(b)
+
+    def _set_seed(self, seed: int | None) -> None:
+        seed = self.cfg.seed if seed is None else int(seed)
+        self._rng = np.random.default_rng(seed)
+        if seed != self._pool_seed:
+            self._load_pool(seed)
+        self._state = None  # every env starts a new episode at the next reset
+
+    # ------------------------------------------------------------------------------- stages
+    def set_stage(self, **changes: Any) -> EnvConfig:
+        """Change knobs that keep the specs, e.g. ``max_steps``, ``map``, ``swap_fraction``.
+
+        ``max_steps`` and reward weights apply at once. A change of map/pool/instances takes
+        effect at the next reset: the next step truncates every running episode. Fields that
+        change specs (num_agents, fov_radius, waypoints, comm_steps, comm_range_factor, network)
+        raise ValueError: build a new env. Returns the new config.
+        """
+        for name in _FIXED_FIELDS:
+            if name in changes and changes[name] != getattr(self.cfg, name):
+                raise ValueError(f"{name} changes the specs; build a new PanamaEnv instead")
+        new = dataclasses.replace(self.cfg, **changes)
+        pool_changed = any(name in changes for name in _POOL_FIELDS)
+        self.cfg = new
+        self._reward = RewardFn(new.reward, new.num_agents, new.network, self.device)
+        if pool_changed:
+            self._generator = make_generator(new)
+            self._stage_pending = True
+        return new
+
+    # --------------------------------------------------------------------------------- reset
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        if self._stage_pending:
+            self._stage_pending = False
+            self._load_pool(self._pool_seed)
+            self._state = None
+        if self._state is None:
+            self._allocate()
+            rows = torch.arange(self._nb, device=self.device)
+        elif tensordict is not None and "_reset" in tensordict:
+            mask = tensordict.get("_reset").reshape(self._nb)
+            rows = mask.nonzero().squeeze(-1)
+        else:
+            rows = torch.arange(self._nb, device=self.device)
+        if rows.numel():
+            self._new_episodes(rows)
+        return self._output(step=None)
+
+    def _new_episodes(self, rows: torch.Tensor) -> None:
+        tasks = [self._generator.sample(self._rng, self._pool) for _ in range(rows.numel())]
+        tiebreak = np.stack([self._rng.permutation(self.num_agents) for _ in tasks])
+        self._install(rows, np.array([t.map_index for t in tasks]),
+                      np.stack([t.starts for t in tasks]), np.stack([t.goals for t in tasks]),
+                      tiebreak)
+
+    def _install(self, rows: torch.Tensor, map_ids: np.ndarray, starts: np.ndarray,
+                 goals: np.ndarray, tiebreak: np.ndarray) -> None:
+        """Start new episodes in env rows (R,): map_ids (R,), starts/goals (R, N, 2),
+        tiebreak (R, N)."""
+        s, dev, w = self.state, self.device, self.width
+        fields = [FIELD_STORE.lookup(self._pool[int(m)], g) for m, g in zip(map_ids, goals,
+                                                                           strict=True)]
+        dist = torch.stack([f[0] for f in fields]).to(dev)  # (R, N, H*W) int32
+        succ = torch.stack([f[1] for f in fields]).to(dev)  # (R, N, H*W) int64
+        st = torch.as_tensor(starts, dtype=torch.int64, device=dev)
+        gl = torch.as_tensor(goals, dtype=torch.int64, device=dev)
+        cell, goal = st[..., 0] * w + st[..., 1], gl[..., 0] * w + gl[..., 1]  # (R, N)
+        mid = torch.as_tensor(map_ids, dtype=torch.int64, device=dev)
+        tb = torch.as_tensor(tiebreak, dtype=torch.int64, device=dev)
+        d = dist.gather(2, cell.unsqueeze(-1)).squeeze(-1).to(torch.int64)
+        on_goal = cell == goal
+        rank = priority_ranks(d, on_goal, tb)
+        plan = planned_cells(succ, cell, self._plan_len)
+        zeros = torch.zeros(len(rows), dtype=torch.int64, device=dev)
+        s.assign_rows(
+            rows, cell=cell, goal=goal, map_id=mid, free=self._pool_free[mid], dist=dist,
+            succ=succ, tiebreak=tb, rank=rank, plan=plan, d=d, on_goal=on_goal, reached=on_goal,
+            arrival=torch.zeros_like(cell), t=zeros, collisions=zeros, path_conflicts=zeros,
+            sinr_sum=zeros.double(), sinr_min=torch.full((len(rows),), float("inf"), device=dev),
+            blackout_steps=zeros,
+        )
+        self.observer.load(rows, self._static[mid], cell, plan, rank)
+
+    def set_state(self, starts: np.ndarray, goals: np.ndarray, tiebreak: np.ndarray | None = None,
+                  env_ids: Sequence[int] | None = None, map_index: int = 0) -> TensorDictBase:
+        """Start hand-built episodes (for tests and scripted evaluation).
+
+        Args:
+            starts, goals: (N, 2) or (R, N, 2) int (row, col) cells on pool map ``map_index``.
+            tiebreak: (N,) or (R, N) tie-break permutation (default 0..N-1: lower id wins ties).
+            env_ids: the env rows to set (default all).
+            map_index: which pool map.
+
+        Returns:
+            The observation TensorDict, as ``reset()`` returns it.
+        """
+        if self._state is None:
+            self.reset()
+        ids = list(range(self._nb)) if env_ids is None else [int(i) for i in env_ids]
+        n, r = self.num_agents, len(ids)
+        st = np.broadcast_to(np.asarray(starts, dtype=np.int64), (r, n, 2))
+        gl = np.broadcast_to(np.asarray(goals, dtype=np.int64), (r, n, 2))
+        tb = np.arange(n) if tiebreak is None else np.asarray(tiebreak, dtype=np.int64)
+        tb = np.broadcast_to(tb, (r, n))
+        grid = self._pool[map_index]
+        for cells in (st, gl):
+            if not grid.is_free(cells).all() or any(len(np.unique(c, axis=0)) != n for c in cells):
+                raise ValueError("starts and goals must be distinct free cells of the map")
+        if any(sorted(row.tolist()) != list(range(n)) for row in tb):
+            raise ValueError("tiebreak must be a permutation of 0..N-1")
+        rows = torch.as_tensor(ids, dtype=torch.int64, device=self.device)
+        self._install(rows, np.full(r, map_index), st, gl, tb)
+        return self._output(step=None)
+
+    # ---------------------------------------------------------------------------------- step
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        s, b, n = self.state, self._nb, self.num_agents
+        action = tensordict.get(keys.ACTION).reshape(b, n).to(torch.int64)
+        new_cell, blocked = resolve_moves(s.cell, action, s.rank, s.free, self.width,
+                                          occ=self._occ, claim=self._claim, deltas=self._deltas)
+        conflict = self.observer.path_conflict(s.cell, new_cell, s.plan, s.rank)
+        d_new = s.dist.gather(2, new_cell.unsqueeze(-1)).squeeze(-1).to(torch.int64)
+        on_goal = new_cell == s.goal
+        t = s.t + 1
+        link = None
+        if self._links is not None:
+            flat = s.map_id.unsqueeze(-1) * (self.height * self.width) + new_cell  # (B, N)
+            link = (self._links.exposed.view(-1)[flat], self._links.sinr_db.view(-1)[flat],
+                    self._links.rate_bps.view(-1)[flat], self._links.blackout.view(-1)[flat])
+        terms = self._reward.terms(
+            first_arrival=on_goal & ~s.reached, blocked=blocked, dist_before=s.d,
+            dist_after=d_new, path_conflict=conflict,
+            sinr_after=None if link is None else link[0])
+        rank = priority_ranks(d_new, on_goal, s.tiebreak)
+        plan = planned_cells(s.succ, new_cell, self._plan_len)
+        self.observer.update(s.cell, new_cell, s.plan, plan, rank)
+        s.arrival = torch.where(on_goal & ~s.on_goal, t.unsqueeze(-1), s.arrival)
+        s.cell, s.d, s.on_goal, s.rank, s.plan, s.t = new_cell, d_new, on_goal, rank, plan, t
+        s.reached = s.reached | on_goal
+        s.collisions = s.collisions + blocked.sum(-1)
+        s.path_conflicts = s.path_conflicts + conflict.sum(-1)
+        if link is not None:
+            s.sinr_sum = s.sinr_sum + link[1].sum(-1, dtype=torch.float64)
+            s.sinr_min = torch.minimum(s.sinr_min, link[1].amin(-1))
+            s.blackout_steps = s.blackout_steps + link[3].sum(-1)
+        return self._output(step=(terms, blocked, conflict, link))
+
+    # -------------------------------------------------------------------------------- output
+    def _output(self, step: tuple | None) -> TensorDictBase:
+        s, b, n, dev = self.state, self._nb, self.num_agents, self.device
+        bs, lead = self.batch_size, (*self.batch_size, n)
+
+        def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
+            return x.reshape(*bs, *x.shape[1:])
+
+        spatial, vector = self.observer.observe(s.cell, s.goal, s.on_goal, s.plan, s.rank)
+        if step is None:
+            terms = self._reward.zero_terms(b, dev)
+            blocked = conflict = torch.zeros(b, n, dtype=torch.bool, device=dev)
+            terminated = torch.zeros(b, 1, dtype=torch.bool, device=dev)
+            truncated = terminated
+            link = None
+            if self._links is not None:
+                flat = s.map_id.unsqueeze(-1) * (self.height * self.width) + s.cell
+                link = (None, self._links.sinr_db.view(-1)[flat],
+                        self._links.rate_bps.view(-1)[flat], self._links.blackout.view(-1)[flat])
+        else:
+            terms, blocked, conflict, link = step
+            terminated = s.on_goal.all(-1, keepdim=True)  # (B, 1)
+            truncated = (s.t.unsqueeze(-1) >= self.cfg.max_steps) & ~terminated
+            if self._stage_pending:
+                truncated = ~terminated
+        done = terminated | truncated
+        info = {"priority": s.rank, "on_goal": s.on_goal, "collided": blocked,
+                "path_conflict": conflict}
+        if link is not None:
+            info.update(sinr_db=link[1], rate_bps=link[2], blackout=link[3])
+        agents: dict[str, Any] = {
+            "observation": TensorDict({"spatial": sh(spatial), "vector": sh(vector)},
+                                      batch_size=lead, device=dev),
+            "reward_terms": TensorDict({k: sh(v.unsqueeze(-1)) for k, v in terms.items()},
+                                       batch_size=lead, device=dev),
+            "info": TensorDict({k: sh(v) for k, v in info.items()}, batch_size=lead, device=dev),
+            "done": sh(done.unsqueeze(1).expand(b, n, 1).clone()),
+            "terminated": sh(terminated.unsqueeze(1).expand(b, n, 1).clone()),
+            "truncated": sh(truncated.unsqueeze(1).expand(b, n, 1).clone()),
+        }
+        if step is not None:
+            agents["reward"] = sh(sum(terms.values()).unsqueeze(-1))
+        episode = {k: sh(v) for k, v in episode_values(s, self.cfg.network).items()}
+        return TensorDict(
+            {keys.AGENTS: TensorDict(agents, batch_size=lead, device=dev),
+             keys.EPISODE: TensorDict(episode, batch_size=bs, device=dev),
+             "done": sh(done), "terminated": sh(terminated), "truncated": sh(truncated)},
+            batch_size=bs, device=dev)
+
+    # -------------------------------------------------------------------------------- render
+    def render(self, env_index: int = 0, scale: int = 8) -> np.ndarray:
+        """RGB uint8 frame (H·scale, W·scale, 3) of one env: map, goals, agents, intentions and,
+        with the network on, the SINR map under them."""
+        from panama.env.viewer import render_frame
+
+        s = self.state
+        m = int(s.map_id[env_index])
+        sinr = None if self._links is None else self._links.exposed[m].cpu().numpy()
+        return render_frame(self._pool[m].blocked, s.cell[env_index].cpu().numpy(),
+                            s.goal[env_index].cpu().numpy(),
+                            s.plan[env_index, :, : self.cfg.comm_steps].cpu().numpy(),
+                            sinr=sinr, scale=scale)
+
+
+__all__ = ["PanamaEnv"]

@@ -1,0 +1,150 @@
+"""Where episodes come from: a pool of maps per env and a sampler of starts and goals.
+
+Three generators (jumanji style, passed to ``PanamaEnv(generator=...)`` or chosen from the config
+by :func:`make_generator`):
+- :class:`RandomInstances`: seeded instances of a map family (or one ``.map`` file), fresh
+  starts/goals each episode with swapped pairs (``swap_fraction``);
+- :class:`ScenarioInstances`: the first N agents of a MovingAI ``.scen``, every episode;
+- :class:`FixedInstances`: explicit starts and goals on a given map, every episode.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from panama.env.config import EnvConfig
+from panama.maps import GridMap, find_map_for, load_scenario, make_map, sample_instance
+
+
+@dataclass(frozen=True)
+class Task:
+    """One episode's instance: which pool map, and (N, 2) int64 (row, col) starts and goals."""
+
+    map_index: int
+    starts: np.ndarray
+    goals: np.ndarray
+
+
+def _is_path(name: str) -> bool:
+    return name.endswith(".map") or Path(name).is_file()
+
+
+def _check_task(grid: GridMap, starts: np.ndarray, goals: np.ndarray, n: int) -> None:
+    for label, cells in (("starts", starts), ("goals", goals)):
+        if cells.shape != (n, 2):
+            raise ValueError(f"{label} must have shape ({n}, 2), got {cells.shape}")
+        if not grid.is_free(cells).all():
+            bad = cells[~grid.is_free(cells)][0].tolist()
+            raise ValueError(f"{label} cell {bad} is not a free cell of {grid.name}")
+        if len(np.unique(cells, axis=0)) != n:
+            raise ValueError(f"{label} must be distinct cells")
+
+
+class InstanceGenerator:
+    """Base class: a pool of maps for a seed, and one task per episode."""
+
+    def __init__(self, num_agents: int) -> None:
+        self.num_agents = num_agents
+
+    def build_pool(self, seed: int) -> list[GridMap]:
+        raise NotImplementedError
+
+    def sample(self, rng: np.random.Generator, pool: list[GridMap]) -> Task:
+        raise NotImplementedError
+
+
+class RandomInstances(InstanceGenerator):
+    """Seeded map instances of a family; random starts/goals per episode.
+
+    Args:
+        map_name: family name or ``.map`` path (a path gives a pool of one map).
+        num_agents: N.
+        pool_size: number of map instances, generated from ``seed``.
+        swap_fraction: share of swapped pairs.
+    """
+
+    def __init__(self, map_name: str, num_agents: int, pool_size: int = 8,
+                 swap_fraction: float = 1.0) -> None:
+        super().__init__(num_agents)
+        self.map_name, self.pool_size, self.swap_fraction = map_name, pool_size, swap_fraction
+
+    def build_pool(self, seed: int) -> list[GridMap]:
+        if _is_path(self.map_name):
+            return [make_map(self.map_name)]
+        seeds = np.random.SeedSequence(seed).generate_state(self.pool_size)
+        return [make_map(self.map_name, seed=int(s)) for s in seeds]
+
+    def sample(self, rng: np.random.Generator, pool: list[GridMap]) -> Task:
+        i = int(rng.integers(len(pool)))
+        starts, goals = sample_instance(pool[i], self.num_agents, rng, self.swap_fraction)
+        return Task(i, starts, goals)
+
+
+class ScenarioInstances(InstanceGenerator):
+    """The first N agents of a MovingAI scenario, every episode.
+
+    Args:
+        scenario: ``.scen`` path.
+        num_agents: N (the first N lines).
+        map_path: the ``.map`` file; found beside the scenario when None.
+    """
+
+    def __init__(self, scenario: str | Path, num_agents: int,
+                 map_path: str | Path | None = None) -> None:
+        super().__init__(num_agents)
+        self.scen = load_scenario(scenario).first(num_agents)
+        if map_path is None:
+            map_path = find_map_for(scenario, self.scen)
+            if map_path is None:
+                raise ValueError(f"cannot find {self.scen.map_name} for {scenario}; "
+                                 f"set EnvConfig.map to its .map path")
+        self.grid = make_map(str(map_path))
+        self.scen.check_against(self.grid)
+
+    def build_pool(self, seed: int) -> list[GridMap]:
+        return [self.grid]
+
+    def sample(self, rng: np.random.Generator, pool: list[GridMap]) -> Task:
+        return Task(0, self.scen.starts.copy(), self.scen.goals.copy())
+
+
+class FixedInstances(InstanceGenerator):
+    """Explicit starts and goals on one map, every episode.
+
+    Args:
+        grid: a GridMap, or a family name / ``.map`` path (built with the pool seed).
+        starts, goals: (N, 2) int (row, col).
+    """
+
+    def __init__(self, grid: GridMap | str, starts: np.ndarray, goals: np.ndarray) -> None:
+        starts = np.asarray(starts, dtype=np.int64).reshape(-1, 2)
+        goals = np.asarray(goals, dtype=np.int64).reshape(-1, 2)
+        super().__init__(len(starts))
+        self.grid, self.starts, self.goals = grid, starts, goals
+        if isinstance(grid, GridMap):
+            _check_task(grid, starts, goals, self.num_agents)
+
+    def build_pool(self, seed: int) -> list[GridMap]:
+        grid = self.grid if isinstance(self.grid, GridMap) else make_map(self.grid, seed=seed)
+        _check_task(grid, self.starts, self.goals, self.num_agents)
+        return [grid]
+
+    def sample(self, rng: np.random.Generator, pool: list[GridMap]) -> Task:
+        return Task(0, self.starts.copy(), self.goals.copy())
+
+
+def make_generator(cfg: EnvConfig) -> InstanceGenerator:
+    """The generator the config asks for (scenario, explicit starts/goals, or random)."""
+    if cfg.scenario is not None:
+        return ScenarioInstances(cfg.scenario, cfg.num_agents,
+                                 cfg.map if _is_path(cfg.map) else None)
+    if cfg.starts is not None:
+        return FixedInstances(cfg.map, np.asarray(cfg.starts), np.asarray(cfg.goals))
+    return RandomInstances(cfg.map, cfg.num_agents, cfg.map_pool_size, cfg.swap_fraction)
+
+
+__all__ = ["FixedInstances", "InstanceGenerator", "RandomInstances", "ScenarioInstances", "Task",
+           "make_generator"]

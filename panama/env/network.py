@@ -1,0 +1,90 @@
+"""The env's side of the D-Net boundary: per-cell link tables of each pool map.
+
+The env only uses :class:`panama.wireless.interface.NetworkView`: its exposed (normalized SINR)
+map feeds observation channel 3 and the network reward, and ``measure`` over all cells, called
+once per pool map, gives the per-cell SINR dB / rate / blackout tables that per-step metrics
+gather from (the map is static, so this equals calling ``measure`` on the agents each step).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+
+from panama.maps import GridMap
+from panama.wireless.interface import NetworkView
+
+NetworkBuilder = Callable[[GridMap, int], NetworkView]
+
+_CACHE: OrderedDict[tuple[str, str, int], tuple[torch.Tensor, ...]] = OrderedDict()
+_CACHE_SIZE = 64
+
+
+@dataclass(frozen=True)
+class LinkTables:
+    """Per pool map: exposed (P, H, W) float32 in [0, 1]; sinr_db, rate_bps (P, H*W) float32;
+    blackout (P, H*W) bool. All on the env's device."""
+
+    exposed: torch.Tensor
+    sinr_db: torch.Tensor
+    rate_bps: torch.Tensor
+    blackout: torch.Tensor
+
+
+def default_builder(wireless: Any | None) -> NetworkBuilder:
+    """``panama.wireless.build_network`` with ``wireless`` (or the default WirelessConfig)."""
+    from panama.wireless import WirelessConfig, build_network  # lazy: network on only
+
+    cfg = WirelessConfig() if wireless is None else wireless
+
+    def build(grid: GridMap, seed: int) -> NetworkView:
+        return build_network(grid, cfg, seed)
+
+    build.cache_key = cfg.cache_key()  # type: ignore[attr-defined]
+    return build
+
+
+def _tables_for(grid: GridMap, view: NetworkView) -> tuple[torch.Tensor, ...]:
+    h, w = grid.shape
+    exposed = np.asarray(view.exposed_map(), dtype=np.float32)
+    if exposed.shape != (h, w):
+        raise ValueError(f"NetworkView.exposed_map() has shape {exposed.shape}, map is {(h, w)}")
+    rows, cols = np.divmod(np.arange(h * w), w)
+    cells = torch.as_tensor(np.stack([rows, cols], -1), dtype=torch.int64)  # (H*W, 2)
+    rep = view.measure(cells)
+    return (torch.from_numpy(np.clip(exposed, 0.0, 1.0) * grid.free),
+            rep.sinr_db.reshape(-1).to(torch.float32).cpu(),
+            rep.rate_bps.reshape(-1).to(torch.float32).cpu(),
+            rep.blackout.reshape(-1).to(torch.bool).cpu())
+
+
+def link_tables(pool: list[GridMap], seed: int, builder: NetworkBuilder,
+                device: torch.device | str) -> LinkTables:
+    """Build (or fetch from a small process cache) the link tables of every pool map.
+
+    Pool map i gets the network seed ``SeedSequence([seed, i])``; builders with a ``cache_key``
+    attribute (the default one) are cached by (map hash, key, seed).
+    """
+    seeds = [int(np.random.SeedSequence([seed, i]).generate_state(1)[0]) for i in range(len(pool))]
+    key_of = getattr(builder, "cache_key", None)
+    per_map = []
+    for grid, s in zip(pool, seeds, strict=True):
+        key = (grid.content_hash, key_of, s) if key_of is not None else None
+        hit = _CACHE.get(key) if key is not None else None
+        if hit is None:
+            hit = _tables_for(grid, builder(grid, s))
+            if key is not None:
+                _CACHE[key] = hit
+                while len(_CACHE) > _CACHE_SIZE:
+                    _CACHE.popitem(last=False)
+        per_map.append(hit)
+    stacked = [torch.stack(parts).to(device) for parts in zip(*per_map, strict=True)]
+    return LinkTables(*stacked)
+
+
+__all__ = ["LinkTables", "NetworkBuilder", "default_builder", "link_tables"]

@@ -1,0 +1,197 @@
+"""Per-agent observations (design §2): a (4, V, V) field of view and a (3 + 2k) vector.
+
+All B envs keep one padded layer tensor ``layers`` (B, 4, H+2r, W+2r) float32:
+  0 obstacles (1 off the map), 1 agents, 2 intentions as the minimum priority rank of the agents
+  whose communicated path covers the cell (N where none), 3 normalized SINR on free cells.
+Channels 0 and 3 change only at reset; 1 and 2 are patched in place each step (O(N·m) writes).
+Every agent's window is then one gather of 4·V rows of V contiguous floats (``index_select`` on
+an overlapping-rows view), so building observations costs about one write of the output.
+
+Intentions: agent i sees a cell of agent j's next m planned cells iff j has a higher priority
+(smaller rank) and is within Chebyshev range R. When r + m <= R (the default, 7 + 5 <= 14), every
+agent whose path reaches i's window is within R, so "minimum rank < rank_i" is exact; otherwise
+the pairwise rule is evaluated directly (O(N²·m), for small N).
+"""
+
+from __future__ import annotations
+
+import torch
+from torchrl.data import Bounded, Composite, Unbounded
+
+
+class Observer:
+    """Builds observations for B envs of one map size; owns the observation spec.
+
+    Args:
+        num_agents: N.
+        height, width: map size (H, W).
+        fov_radius: r (V = 2r + 1).
+        waypoints: k planned cells in the vector.
+        comm_steps: m broadcast cells per agent.
+        comm_range: Chebyshev range R of intentions.
+        device: where the layers live.
+    """
+
+    channels = 4
+
+    def __init__(self, num_agents: int, height: int, width: int, fov_radius: int, waypoints: int,
+                 comm_steps: int, comm_range: int, device: torch.device | str = "cpu") -> None:
+        self.n, self.h, self.w, self.r = num_agents, height, width, fov_radius
+        self.k, self.m, self.comm_range = waypoints, comm_steps, comm_range
+        self.v = 2 * fov_radius + 1
+        self.hp, self.wp = height + 2 * fov_radius, width + 2 * fov_radius
+        self.plane = self.hp * self.wp
+        self.device = torch.device(device)
+        self.exact_by_rank = fov_radius + comm_steps <= comm_range
+        self.scale = 1.0 / max(height, width)
+        rows = torch.arange(height * width, device=self.device) // width
+        cols = torch.arange(height * width, device=self.device) % width
+        # padded flat index (within one channel) of each map cell: (H*W,) int64
+        self.pad_index = (rows + fov_radius) * self.wp + cols + fov_radius
+        ch = torch.arange(self.channels, device=self.device)[:, None] * self.plane
+        dy = torch.arange(self.v, device=self.device)[None, :] * self.wp
+        self.row_offsets = (ch + dy).reshape(-1)  # (4V,) start of each window row
+        self.layers = torch.zeros(0, self.channels, self.hp, self.wp, device=self.device)
+
+    # ----------------------------------------------------------------------------------- spec
+    def spec(self, batch_shape: torch.Size) -> Composite:
+        """The ("agents", "observation") Composite for ``batch_shape`` (*B)."""
+        lead = (*batch_shape, self.n)
+        return Composite(
+            spatial=Bounded(0.0, 1.0, shape=(*lead, self.channels, self.v, self.v),
+                            dtype=torch.float32, device=self.device),
+            vector=Unbounded(shape=(*lead, 3 + 2 * self.k), dtype=torch.float32,
+                             device=self.device),
+            shape=lead, device=self.device,
+        )
+
+    # --------------------------------------------------------------------------------- layers
+    def allocate(self, batch: int) -> None:
+        """(Re)allocate layers for ``batch`` envs (all cells blocked until loaded)."""
+        self.layers = torch.zeros(batch, self.channels, self.hp, self.wp, device=self.device)
+        self.layers[:, 0] = 1.0
+        self.layers[:, 2] = float(self.n)
+
+    def static_layers(self, blocked: torch.Tensor, sinr: torch.Tensor) -> torch.Tensor:
+        """(P, H, W) bool obstacles, (P, H, W) float SINR in [0, 1] -> (P, 2, Hp, Wp) padded."""
+        p, r = blocked.shape[0], self.r
+        out = torch.zeros(p, 2, self.hp, self.wp, device=self.device)
+        out[:, 0] = 1.0
+        out[:, 0, r : r + self.h, r : r + self.w] = blocked.to(self.device, torch.float32)
+        out[:, 1, r : r + self.h, r : r + self.w] = sinr.to(self.device) * ~blocked.to(self.device)
+        return out
+
+    def load(self, rows: torch.Tensor, static: torch.Tensor, cell: torch.Tensor,
+             plan: torch.Tensor, rank: torch.Tensor) -> None:
+        """Rewrite all channels of the envs ``rows`` (R,).
+
+        static: (R, 2, Hp, Wp) from :meth:`static_layers`; cell (R, N); plan (R, N, >=m); rank
+        (R, N).
+        """
+        lay = self.layers[rows]  # (R, 4, Hp, Wp) copy
+        lay[:, 0] = static[:, 0]
+        lay[:, 3] = static[:, 1]
+        lay[:, 1] = 0.0
+        lay[:, 2] = float(self.n)
+        flat = lay.view(len(rows), -1)
+        flat.scatter_(1, self.plane + self.pad_index[cell], 1.0)
+        if self.exact_by_rank:
+            cells = self.pad_index[plan[..., : self.m]].flatten(1) + 2 * self.plane
+            vals = rank.to(torch.float32).unsqueeze(-1).expand(-1, -1, self.m).flatten(1)
+            flat.scatter_reduce_(1, cells, vals, reduce="amin")
+        self.layers[rows] = lay
+
+    def update(self, old_cell: torch.Tensor, new_cell: torch.Tensor, old_plan: torch.Tensor,
+               new_plan: torch.Tensor, rank: torch.Tensor) -> None:
+        """Patch channels 1 and 2 of all envs after a step (cells (B, N), plans (B, N, >=m))."""
+        flat = self.layers.view(self.layers.shape[0], -1)
+        flat.scatter_(1, self.plane + self.pad_index[old_cell], 0.0)
+        flat.scatter_(1, self.plane + self.pad_index[new_cell], 1.0)
+        if self.exact_by_rank:
+            off = 2 * self.plane
+            flat.scatter_(1, self.pad_index[old_plan[..., : self.m]].flatten(1) + off,
+                          float(self.n))
+            vals = rank.to(torch.float32).unsqueeze(-1).expand(-1, -1, self.m).flatten(1)
+            flat.scatter_reduce_(1, self.pad_index[new_plan[..., : self.m]].flatten(1) + off,
+                                 vals, reduce="amin")
+
+    # ---------------------------------------------------------------------------- intentions
+    def _visible_pairs(self, cell: torch.Tensor, rank: torch.Tensor) -> torch.Tensor:
+        """(B, N, N) bool [b, i, j]: agent i hears agent j (higher priority, within range)."""
+        row, col = cell // self.w, cell % self.w
+        cheb = torch.maximum((row[:, :, None] - row[:, None, :]).abs(),
+                             (col[:, :, None] - col[:, None, :]).abs())
+        return (rank[:, None, :] < rank[:, :, None]) & (cheb <= self.comm_range)
+
+    def path_conflict(self, cell: torch.Tensor, new_cell: torch.Tensor, plan: torch.Tensor,
+                      rank: torch.Tensor) -> torch.Tensor:
+        """(B, N) bool: the agent's new cell lies on a path communicated to it at time t.
+
+        Call before :meth:`update` (the layers still hold time t). cell, new_cell: (B, N); plan
+        (B, N, >=m) and rank (B, N) at time t.
+        """
+        if self.exact_by_rank:
+            flat = self.layers.view(self.layers.shape[0], -1)
+            heard = flat.gather(1, 2 * self.plane + self.pad_index[new_cell])
+            return heard < rank.to(torch.float32)
+        vis = self._visible_pairs(cell, rank)  # (B, N, N)
+        on_path = (plan[:, None, :, : self.m] == new_cell[:, :, None, None]).any(-1)
+        return (vis & on_path).any(-1)
+
+    # ---------------------------------------------------------------------------- observation
+    def observe(self, cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
+                plan: torch.Tensor, rank: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Observations of all agents.
+
+        Args:
+            cell, goal: (B, N) int64 flat cells.
+            on_goal: (B, N) bool.
+            plan: (B, N, >=max(k, m)) int64 planned cells.
+            rank: (B, N) int64 priorities.
+
+        Returns:
+            spatial (B, N, 4, V, V) float32 and vector (B, N, 3 + 2k) float32.
+        """
+        b, n = cell.shape
+        r, v = self.r, self.v
+        lay = self.layers
+        flat = lay.view(-1)
+        rows_view = flat.as_strided((flat.numel() - v + 1, v), (1, 1))
+        env_off = torch.arange(b, device=cell.device)[:, None] * (self.channels * self.plane)
+        top_left = env_off + self.pad_index[cell] - (r * self.wp + r)  # (B, N)
+        index = (top_left[..., None] + self.row_offsets).view(-1)  # (B*N*4V,)
+        spatial = torch.index_select(rows_view, 0, index).view(b, n, self.channels, v, v)
+        spatial[:, :, 1, r, r] = 0.0  # "other agents": not the observer itself
+        ch2 = spatial[:, :, 2]
+        if self.exact_by_rank:
+            # minimum rank on the cell < own rank  <=>  clamp(rank - min_rank, 0, 1) == 1
+            ch2.neg_().add_(rank.to(torch.float32)[..., None, None]).clamp_(0.0, 1.0)
+        else:
+            ch2.zero_()
+            self._mark_pairwise(ch2, cell, plan, rank)
+        return spatial, self._vector(cell, goal, on_goal, plan)
+
+    def _mark_pairwise(self, ch2: torch.Tensor, cell: torch.Tensor, plan: torch.Tensor,
+                       rank: torch.Tensor) -> None:
+        vis = self._visible_pairs(cell, rank)  # (B, N, N)
+        row, col = cell // self.w, cell % self.w
+        prow, pcol = plan[..., : self.m] // self.w, plan[..., : self.m] % self.w  # (B, N, m)
+        dy = prow[:, None, :, :] - row[:, :, None, None] + self.r  # (B, N_obs, N_src, m)
+        dx = pcol[:, None, :, :] - col[:, :, None, None] + self.r
+        ok = vis[..., None] & (dy >= 0) & (dy < self.v) & (dx >= 0) & (dx < self.v)
+        bi, ii, jj, ss = ok.nonzero(as_tuple=True)
+        ch2[bi, ii, dy[bi, ii, jj, ss], dx[bi, ii, jj, ss]] = 1.0
+
+    def _vector(self, cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
+                plan: torch.Tensor) -> torch.Tensor:
+        w = self.w
+        pr, pc = (cell // w).unsqueeze(-1), (cell % w).unsqueeze(-1)  # (B, N, 1)
+        goal_off = torch.cat([goal.unsqueeze(-1) // w - pr, goal.unsqueeze(-1) % w - pc], -1)
+        steps = plan[..., : self.k]
+        plan_off = torch.stack([steps // w - pr, steps % w - pc], -1).flatten(-2)  # (B, N, 2k)
+        offsets = torch.cat([goal_off, plan_off], -1).to(torch.float32) * self.scale
+        reached = on_goal.to(torch.float32).unsqueeze(-1)
+        return torch.cat([offsets[..., :2], reached, offsets[..., 2:]], -1)
+
+
+__all__ = ["Observer"]

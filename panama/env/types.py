@@ -1,0 +1,94 @@
+"""The env's internal state for B envs of N agents (flat cells are ``row * W + col``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import torch
+
+
+@dataclass
+class EnvState:
+    """Everything the transition reads; tensors are replaced, never written in place, once they
+    may have been handed out in a TensorDict (a rollout keeps references to them).
+
+    Attributes:
+        cell: (B, N) int64 agents' flat cells.
+        goal: (B, N) int64 goals' flat cells.
+        map_id: (B,) int64 index into the map pool.
+        free: (B, H*W) bool passable cells of each env's map.
+        dist: (B, N, H*W) int32 BFS distance to each agent's goal.
+        succ: (B, N, H*W) int64 greedy successor cell toward each agent's goal.
+        tiebreak: (B, N) int64 per-episode random permutation (smaller = wins ties).
+        rank: (B, N) int64 priority of the current state, 0 = highest.
+        plan: (B, N, K) int64 next K = max(k, m) planned cells.
+        d: (B, N) int64 distance to goal now.
+        on_goal: (B, N) bool.
+        reached: (B, N) bool reached the goal at least once this episode.
+        arrival: (B, N) int64 step of the latest arrival on the goal (0 if started there).
+        t: (B,) int64 steps taken this episode.
+        collisions: (B,) int64 blocked agent-steps so far.
+        path_conflicts: (B,) int64 path-conflict agent-steps so far.
+        sinr_sum: (B,) float64 sum of SINR dB over agent-steps (network on).
+        sinr_min: (B,) float32 minimum SINR dB so far (+inf before the first step).
+        blackout_steps: (B,) int64 agent-steps in blackout.
+    """
+
+    cell: torch.Tensor
+    goal: torch.Tensor
+    map_id: torch.Tensor
+    free: torch.Tensor
+    dist: torch.Tensor
+    succ: torch.Tensor
+    tiebreak: torch.Tensor
+    rank: torch.Tensor
+    plan: torch.Tensor
+    d: torch.Tensor
+    on_goal: torch.Tensor
+    reached: torch.Tensor
+    arrival: torch.Tensor
+    t: torch.Tensor
+    collisions: torch.Tensor
+    path_conflicts: torch.Tensor
+    sinr_sum: torch.Tensor
+    sinr_min: torch.Tensor
+    blackout_steps: torch.Tensor
+
+    @classmethod
+    def empty(cls, batch: int, num_agents: int, cells: int, plan_len: int,
+              device: torch.device | str) -> EnvState:
+        """Zero-filled state (every env must be reset before use)."""
+        b, n = batch, num_agents
+
+        def z(*shape: int, dtype: torch.dtype = torch.int64) -> torch.Tensor:
+            return torch.zeros(shape, dtype=dtype, device=device)
+
+        return cls(
+            cell=z(b, n), goal=z(b, n), map_id=z(b), free=z(b, cells, dtype=torch.bool),
+            dist=z(b, n, cells, dtype=torch.int32), succ=z(b, n, cells), tiebreak=z(b, n),
+            rank=z(b, n), plan=z(b, n, plan_len), d=z(b, n), on_goal=z(b, n, dtype=torch.bool),
+            reached=z(b, n, dtype=torch.bool), arrival=z(b, n), t=z(b), collisions=z(b),
+            path_conflicts=z(b), sinr_sum=z(b, dtype=torch.float64),
+            sinr_min=torch.full((b,), float("inf"), device=device), blackout_steps=z(b),
+        )
+
+    def assign_rows(self, rows: torch.Tensor, **values: torch.Tensor) -> None:
+        """Out-of-place ``field[rows] = value`` (the old tensor may live in a TensorDict).
+
+        The large per-agent tables (free, dist, succ) never leave the env and are written in
+        place.
+        """
+        for name, value in values.items():
+            old = getattr(self, name)
+            if name in ("free", "dist", "succ"):
+                old[rows] = value.to(old.dtype)
+                continue
+            new = old.clone()
+            new[rows] = value.to(old.dtype)
+            setattr(self, name, new)
+
+    def field_names(self) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(self))
+
+
+__all__ = ["EnvState"]

@@ -1,0 +1,72 @@
+"""RGB frames of one env drawn with numpy (no matplotlib): map, SINR, goals, intentions, agents."""
+
+from __future__ import annotations
+
+import colorsys
+
+import numpy as np
+
+_FREE = np.array([245, 245, 245], dtype=np.uint8)
+_WALL = np.array([40, 40, 48], dtype=np.uint8)
+
+
+def agent_colors(n: int) -> np.ndarray:
+    """(N, 3) uint8 distinct hues (golden-ratio spacing)."""
+    hues = (np.arange(n) * 0.618033988749895) % 1.0
+    rgb = [colorsys.hsv_to_rgb(h, 0.75, 0.9) for h in hues]
+    return (np.asarray(rgb).reshape(n, 3) * 255).astype(np.uint8)
+
+
+def sinr_colors(sinr: np.ndarray) -> np.ndarray:
+    """(H, W) values in [0, 1] -> (H, W, 3) uint8 on a dark-red → yellow → green ramp."""
+    x = np.clip(sinr, 0.0, 1.0)[..., None]
+    lo = np.array([150, 30, 30], dtype=np.float32)
+    mid = np.array([240, 220, 90], dtype=np.float32)
+    hi = np.array([80, 190, 110], dtype=np.float32)
+    rgb = np.where(x < 0.5, lo + (mid - lo) * (x / 0.5), mid + (hi - mid) * ((x - 0.5) / 0.5))
+    return rgb.astype(np.uint8)
+
+
+def render_frame(blocked: np.ndarray, cells: np.ndarray, goals: np.ndarray,
+                 intentions: np.ndarray | None = None, sinr: np.ndarray | None = None,
+                 scale: int = 8) -> np.ndarray:
+    """Draw one env.
+
+    Args:
+        blocked: (H, W) bool obstacles.
+        cells, goals: (N,) int flat agent and goal cells (row * W + col).
+        intentions: (N, m) int flat communicated cells, or None.
+        sinr: (H, W) normalized SINR in [0, 1] shown under free cells, or None.
+        scale: pixels per cell (>= 3).
+
+    Returns:
+        (H·scale, W·scale, 3) uint8.
+    """
+    _h, w = blocked.shape
+    s = max(3, int(scale))
+    base = np.where(blocked[..., None], _WALL, _FREE if sinr is None else sinr_colors(sinr))
+    img = np.repeat(np.repeat(base.astype(np.uint8), s, 0), s, 1)
+    colors = agent_colors(len(cells))
+    q = max(1, s // 4)
+    if intentions is not None:
+        for i, path in enumerate(np.asarray(intentions)):
+            for c in path:
+                r, col = divmod(int(c), w)
+                img[r * s + s // 2 - q // 2 : r * s + s // 2 + q - q // 2,
+                    col * s + s // 2 - q // 2 : col * s + s // 2 + q - q // 2] = colors[i]
+    for i, c in enumerate(np.asarray(goals)):  # hollow square
+        r, col = divmod(int(c), w)
+        y0, x0 = r * s, col * s
+        img[y0 : y0 + s, x0 : x0 + q] = colors[i]
+        img[y0 : y0 + s, x0 + s - q : x0 + s] = colors[i]
+        img[y0 : y0 + q, x0 : x0 + s] = colors[i]
+        img[y0 + s - q : y0 + s, x0 : x0 + s] = colors[i]
+    for i, c in enumerate(np.asarray(cells)):  # filled square with a dark rim
+        r, col = divmod(int(c), w)
+        y0, x0 = r * s, col * s
+        img[y0 + 1 : y0 + s - 1, x0 + 1 : x0 + s - 1] = (colors[i] * 0.6).astype(np.uint8)
+        img[y0 + 2 : y0 + s - 2, x0 + 2 : x0 + s - 2] = colors[i]
+    return img
+
+
+__all__ = ["agent_colors", "render_frame", "sinr_colors"]
