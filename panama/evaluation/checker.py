@@ -115,24 +115,28 @@ def validate_solution(
     # Cell ids that stay distinct even off the map (a path may be wrong in several ways).
     ids = (paths[..., 0] + 1) * (w + 2) + (paths[..., 1] + 1)  # (T+1, N) int64
     for t in range(paths.shape[0]):
-        order = np.argsort(ids[t], kind="stable")
-        same = np.flatnonzero(ids[t, order[1:]] == ids[t, order[:-1]])
-        for k in same:
-            i, j = sorted((int(order[k]), int(order[k + 1])))
-            if add("vertex", i, t, f"vertex conflict with agent {j} at {_cell(paths[t, i])}", j):
-                return ValidationReport(tuple(found), True)
+        cells, counts = np.unique(ids[t], return_counts=True)
+        for cell in cells[counts > 1]:
+            sharing = np.flatnonzero(ids[t] == cell).tolist()  # every pair is one conflict
+            for a, i in enumerate(sharing):
+                for j in sharing[a + 1 :]:
+                    msg = f"vertex conflict with agent {j} at {_cell(paths[t, i])}"
+                    if add("vertex", i, t, msg, j):
+                        return ValidationReport(tuple(found), True)
         if t + 1 == paths.shape[0]:
             break
-        here = {int(c): a for a, c in enumerate(ids[t].tolist())}
-        for i in np.flatnonzero(ids[t] != ids[t + 1]):
-            j = here.get(int(ids[t + 1, i]))
-            if j is not None and j > i and ids[t + 1, j] == ids[t, i]:
-                msg = (
-                    f"swap conflict with agent {j} on edge {_cell(paths[t, i])}-"
-                    f"{_cell(paths[t + 1, i])} (t={t}->{t + 1})"
-                )
-                if add("swap", int(i), t, msg, j):
-                    return ValidationReport(tuple(found), True)
+        here: dict[int, list[int]] = {}  # cell -> agents on it at t (several if in conflict)
+        for a, c in enumerate(ids[t].tolist()):
+            here.setdefault(c, []).append(a)
+        for i in np.flatnonzero(ids[t] != ids[t + 1]).tolist():
+            for j in here.get(int(ids[t + 1, i]), []):
+                if j > i and ids[t + 1, j] == ids[t, i]:
+                    msg = (
+                        f"swap conflict with agent {j} on edge {_cell(paths[t, i])}-"
+                        f"{_cell(paths[t + 1, i])} (t={t}->{t + 1})"
+                    )
+                    if add("swap", i, t, msg, j):
+                        return ValidationReport(tuple(found), True)
 
     last = paths.shape[0] - 1
     for i in np.flatnonzero((paths[-1] != goals).any(axis=1)):

@@ -8,6 +8,7 @@ vertex and swap conflicts it contains so reports can say how far from feasible i
 from __future__ import annotations
 
 import time
+from collections import Counter
 
 import numpy as np
 
@@ -33,9 +34,8 @@ def count_conflicts(paths: np.ndarray) -> tuple[int, int]:
         moved = ids[t] != ids[t + 1]
         if not moved.any():
             continue
-        a, b = ids[t][moved], ids[t + 1][moved]
-        edges = set(zip(a.tolist(), b.tolist(), strict=True))
-        swap += sum(1 for u, v in edges if u < v and (v, u) in edges)
+        edges = Counter(zip(ids[t][moved].tolist(), ids[t + 1][moved].tolist(), strict=True))
+        swap += sum(k * edges.get((v, u), 0) for (u, v), k in edges.items() if u < v)
     return vertex, swap
 
 
