@@ -25,6 +25,7 @@ from panama.evaluation.checker import (
     makespan,
     success,
     sum_of_costs,
+    sum_of_loss,
     validate_solution,
 )
 
@@ -64,5 +65,6 @@ __all__ = [
     "register_planner",
     "success",
     "sum_of_costs",
+    "sum_of_loss",
     "validate_solution",
 ]

@@ -165,6 +165,12 @@ def sum_of_costs(paths: np.ndarray, goals: np.ndarray) -> int:
     return int(agent_costs(paths, goals).sum())
 
 
+def sum_of_loss(paths: np.ndarray, goals: np.ndarray) -> int:
+    """Agent-steps not spent resting on the goal (LaCAM*'s objective; <= sum of costs)."""
+    at_goal = (np.asarray(paths) == np.asarray(goals)[None]).all(axis=-1)  # (T+1, N)
+    return int((~(at_goal[:-1] & at_goal[1:])).sum())
+
+
 def makespan(paths: np.ndarray, goals: np.ndarray) -> int:
     """First time from which everyone rests on its goal (the horizon T if never)."""
     costs = agent_costs(paths, goals)
@@ -191,5 +197,6 @@ __all__ = [
     "makespan",
     "success",
     "sum_of_costs",
+    "sum_of_loss",
     "validate_solution",
 ]

@@ -25,7 +25,10 @@ from panama.evaluation.baselines import PlanResult
 from panama.evaluation.pibt import Problem, Workspace, prepare, set_new_config
 from panama.maps.grid import GridMap
 
-OBJECTIVES = ("soc", "makespan")  # soc = sum of loss: agent-steps not resting on the goal
+# sum_of_loss (lacam3's SoC objective): per step, count the agents not resting on their goal
+# (an agent that waits on its goal and leaves later is not charged for the wait, unlike SoC).
+OBJECTIVES = ("sum_of_loss", "makespan")
+_ALIASES = {"soc": "sum_of_loss"}
 _ROOT_LNODE: tuple[Any, int, int, int] = (None, -1, -1, 0)  # (parent, agent, vertex, depth)
 
 
@@ -118,6 +121,7 @@ class LaCAMSearch:
         restart_prob: float,
         random_insert_prob: float,
     ) -> None:
+        objective = _ALIASES.get(objective, objective)
         if objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
         self.p = problem
@@ -133,10 +137,13 @@ class LaCAMSearch:
         self.iterations = 0
         self.first_solution_at: float | None = None
         self.first_cost: int | None = None
+        self.first_configs: np.ndarray | None = None  # (T+1, N) int32 first solution
         self.root = self._new_node(problem.start.copy(), None)
 
     def _new_node(self, config: np.ndarray, parent: HNode | None) -> HNode:
         p = self.p
+        key = config.tobytes()
+        config = np.frombuffer(key, dtype=np.int32)  # share memory with the explored-map key
         if parent is None:
             prio = p.dist[np.arange(len(config)), config] / (p.nbr.shape[0] + 2.0)
             cost, h, _, _ = _node_stats(config, config, p.goal, p.dist, prio, self.makespan_obj)
@@ -149,7 +156,7 @@ class LaCAMSearch:
             node = HNode(config, parent, parent.g + int(cost), int(h), prio, order)
             node.neighbors.append((parent, int(cost)))
             parent.neighbors.append((node, int(cost)))
-        self.explored[config.tobytes()] = node
+        self.explored[key] = node
         return node
 
     def _rewrite(self, h_from: HNode, h_to: HNode) -> None:
@@ -193,6 +200,7 @@ class LaCAMSearch:
                 self.goal_node = node
                 self.first_solution_at = time.perf_counter() - t_start
                 self.first_cost = node.g
+                self.first_configs = self.solution()
                 if not self.anytime:
                     return False
                 continue
@@ -238,6 +246,15 @@ class LaCAMSearch:
         return np.stack(configs[::-1]) if configs else None
 
 
+def _first_solution_stats(configs: np.ndarray | None, goal: np.ndarray) -> dict[str, int | None]:
+    """Makespan and SoC (last arrival per agent) of the first solution, for anytime reports."""
+    if configs is None:
+        return {"first_makespan": None, "first_soc": None}
+    off = configs != goal[None]  # (T+1, N) bool
+    arrival = np.where(off.any(axis=0), len(configs) - np.argmax(off[::-1], axis=0), 0)
+    return {"first_makespan": len(configs) - 1, "first_soc": int(arrival.sum())}
+
+
 _WARM = False
 
 
@@ -271,7 +288,7 @@ def plan_lacam(
     seed: int = 0,
     max_steps: int | None = None,
     sinr: np.ndarray | None = None,
-    objective: str = "soc",
+    objective: str = "sum_of_loss",
     anytime: bool = True,
     swap: bool = True,
     network_aware: bool = False,
@@ -282,7 +299,7 @@ def plan_lacam(
     """LaCAM*: first solution fast, then refine it until ``time_limit_s`` or proven optimal.
 
     Args:
-        objective: "soc" (sum of loss, lacam3's default) or "makespan".
+        objective: "sum_of_loss" (lacam3's default; alias "soc") or "makespan".
         anytime: False stops at the first solution (plain LaCAM).
         swap: use PIBT's swap technique in the configuration generator (lacam3 default).
         network_aware: PIBT breaks distance ties towards higher ``sinr`` cells (lacam_net).
@@ -296,7 +313,7 @@ def plan_lacam(
     problem = prepare(grid, starts, goals, sinr if network_aware else None)
     info: dict[str, Any] = {
         "planner": "lacam_net" if network_aware else "lacam",
-        "objective": objective,
+        "objective": _ALIASES.get(objective, objective),
         "reachable": problem.reachable,
     }
     if not problem.reachable:
@@ -334,6 +351,7 @@ def plan_lacam(
         optimal=bool(exhausted and goal_node is not None),
         cost=None if goal_node is None else goal_node.g,
         first_cost=search.first_cost,
+        **_first_solution_stats(search.first_configs, problem.goal),
     )
     return PlanResult(
         problem.to_cells(configs),

@@ -9,6 +9,7 @@ from panama.evaluation.checker import (
     makespan,
     success,
     sum_of_costs,
+    sum_of_loss,
     validate_solution,
 )
 from panama.maps import parse_ascii
@@ -160,3 +161,8 @@ def test_costs_count_the_last_arrival():
     paths = np.array([[[0, 0]], [[0, 1]], [[0, 1]], [[0, 0]], [[0, 0]]])
     assert agent_costs(paths, goals).tolist() == [3]
     assert agent_costs(paths[:1], goals).tolist() == [0]
+    assert sum_of_loss(paths, goals) == 3 == sum_of_costs(paths, goals)
+    # Arrive at t=1, wait, leave at t=2, return at t=3->4: SoC 4, but LaCAM*'s sum of loss
+    # does not charge the wait on the goal (t=1->2), so 3.
+    paths = np.array([[[0, 1]], [[0, 0]], [[0, 0]], [[0, 1]], [[0, 0]]])
+    assert sum_of_costs(paths, goals) == 4 and sum_of_loss(paths, goals) == 3

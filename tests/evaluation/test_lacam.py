@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from panama.evaluation.checker import makespan, sum_of_costs, validate_solution
+from panama.evaluation.checker import makespan, sum_of_costs, sum_of_loss, validate_solution
 from panama.evaluation.independent import plan_independent
 from panama.evaluation.lacam import plan_lacam, plan_lacam_net, warmup
 from panama.maps import (
@@ -31,12 +31,6 @@ SWAP_STARTS, SWAP_GOALS = np.array([[1, 0], [1, 4]]), np.array([[1, 4], [1, 0]])
 @pytest.fixture(scope="module", autouse=True)
 def _compiled():
     warmup()
-
-
-def sum_of_loss(paths: np.ndarray, goals: np.ndarray) -> int:
-    """LaCAM*'s SoC objective: agent-steps that are not spent resting on the goal."""
-    at = (paths == goals[None]).all(axis=-1)  # (T+1, N)
-    return int((~(at[:-1] & at[1:])).sum())
 
 
 def brute_force(grid: GridMap, starts, goals, objective: str) -> int | None:
@@ -94,8 +88,8 @@ def tiny_instance(seed: int):
 
 
 def test_pocket_swap_is_solved_optimally():
-    res = plan_lacam(POCKET, SWAP_STARTS, SWAP_GOALS, time_limit_s=10.0, seed=0)
-    assert res.solved and res.info["optimal"]
+    res = plan_lacam(POCKET, SWAP_STARTS, SWAP_GOALS, time_limit_s=10.0, seed=0, objective="soc")
+    assert res.solved and res.info["optimal"] and res.info["objective"] == "sum_of_loss"
     assert validate_solution(POCKET, SWAP_STARTS, SWAP_GOALS, res.paths).ok
     assert res.info["cost"] == 11 == sum_of_costs(res.paths, SWAP_GOALS)
     assert makespan(res.paths, SWAP_GOALS) == 7
@@ -148,7 +142,7 @@ def test_network_aware_variant_keeps_the_optimum():
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**31 - 1), objective=st.sampled_from(["soc", "makespan"]))
+@given(seed=st.integers(0, 2**31 - 1), objective=st.sampled_from(["sum_of_loss", "makespan"]))
 def test_tiny_random_instances_match_brute_force(seed, objective):
     grid, starts, goals = tiny_instance(seed)
     optimum = brute_force(grid, starts, goals, objective)
