@@ -25,6 +25,11 @@ def west_north(distance_m: float) -> Layout:
     return lambda h, w: [[-distance_m, h / 2.0], [w / 2.0, -distance_m]]
 
 
+def west_south(distance_m: float) -> Layout:
+    """Two sites: `distance_m` beyond the west and the south edge, centred on the map."""
+    return lambda h, w: [[-distance_m, h / 2.0], [w / 2.0, h + distance_m]]
+
+
 def west_north_east(distance_m: float) -> Layout:
     """Three sites: `distance_m` beyond the west, north and east edges, centred on the map."""
     return lambda h, w: [[-distance_m, h / 2.0], [w / 2.0, -distance_m], [w + distance_m, h / 2.0]]
@@ -41,7 +46,7 @@ FAMILY_LAYOUTS: dict[str, Layout] = {
     "random": west_north(400.0),
     "room": west_north(200.0),
     "maze": west_north(400.0),
-    "empty": west_north(300.0),
+    "empty": west_south(150.0),
     "den": west_north(300.0),
     "generic": _generic,
 }
