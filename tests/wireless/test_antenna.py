@@ -44,20 +44,33 @@ def test_depression_angles_and_boresight_gain() -> None:
     g = antenna_gain_dbi(0.0, depression_deg(d4, 35.0, 1.5))
     np.testing.assert_allclose(g, [-3.000, -3.000, 3.717, 16.682], atol=1e-3)
     # Main beam meets the ground at 33.5 / tan 8° = 238.37 m.
-    assert float(antenna_gain_dbi(0.0, depression_deg(33.5 / np.tan(np.radians(8.0)), 35.0, 1.5))) \
-        == pytest.approx(17.0, abs=1e-9)
+    assert float(
+        antenna_gain_dbi(0.0, depression_deg(33.5 / np.tan(np.radians(8.0)), 35.0, 1.5))
+    ) == pytest.approx(17.0, abs=1e-9)
 
 
 @pytest.mark.parametrize(
     ("phi", "theta_zenith", "expected"),
-    [(0.0, 90.0, 8.000), (30.0, 90.0, 8.0 - 12.0 * (30.0 / 65.0) ** 2),
-     (65.0, 100.0, 8.0 - 12.0 - 12.0 * (10.0 / 65.0) ** 2), (120.0, 60.0, -22.000),
-     (180.0, 170.0, -22.000)],
+    [
+        (0.0, 90.0, 8.000),
+        (30.0, 90.0, 8.0 - 12.0 * (30.0 / 65.0) ** 2),
+        (65.0, 100.0, 8.0 - 12.0 - 12.0 * (10.0 / 65.0) ** 2),
+        (120.0, 60.0, -22.000),
+        (180.0, 170.0, -22.000),
+    ],
 )
 def test_ns3_element_cross_check(phi: float, theta_zenith: float, expected: float) -> None:
     """38.901 element (65°/65°, A_m = SLA_v = 30, 8 dBi, no tilt); θ_dep = θ_zenith − 90."""
-    g = antenna_gain_dbi(phi, theta_zenith - 90.0, g_max_dbi=8.0, phi3_deg=65.0, theta3_deg=65.0,
-                         tilt_deg=0.0, am_db=30.0, slav_db=30.0)
+    g = antenna_gain_dbi(
+        phi,
+        theta_zenith - 90.0,
+        g_max_dbi=8.0,
+        phi3_deg=65.0,
+        theta3_deg=65.0,
+        tilt_deg=0.0,
+        am_db=30.0,
+        slav_db=30.0,
+    )
     assert float(g) == pytest.approx(expected, abs=1e-9)
 
 

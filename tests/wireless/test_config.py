@@ -26,7 +26,13 @@ def test_defaults_match_spec() -> None:
     assert math.isinf(cfg.obstacle_height_m) and cfg.penetration_loss_db == 10.0
     a = cfg.antenna
     assert (a.g_max_dbi, a.phi3_deg, a.theta3_deg, a.tilt_deg, a.am_db, a.slav_db) == (
-        17.0, 65.0, 10.0, 8.0, 25.0, 20.0)
+        17.0,
+        65.0,
+        10.0,
+        8.0,
+        25.0,
+        20.0,
+    )
     s = cfg.shadowing
     assert (s.sigma_los_db, s.sigma_nlos_db, s.dcorr_los_m, s.dcorr_nlos_m) == (10, 10, 37, 50)
     assert (s.inter_site_rho, s.embed_pad) == (0.0, 3)
@@ -77,8 +83,11 @@ def test_bad_values_raise_naming_the_field(build, field: str, what: str) -> None
 
 
 def test_nested_dicts_are_coerced() -> None:
-    cfg = WirelessConfig(deployment={"sites": [[0, 0], [10, 5]]}, antenna={"tilt_deg": 12.0},
-                         exposure={"mode": "coarse", "block": 2})
+    cfg = WirelessConfig(
+        deployment={"sites": [[0, 0], [10, 5]]},
+        antenna={"tilt_deg": 12.0},
+        exposure={"mode": "coarse", "block": 2},
+    )
     assert isinstance(cfg.deployment, DeploymentConfig) and cfg.deployment.num_sectors == 6
     assert cfg.antenna.tilt_deg == 12.0 and cfg.exposure.block == 2
 
@@ -100,5 +109,6 @@ def test_omegaconf_structured_roundtrip() -> None:
     )
     cfg = omegaconf.OmegaConf.to_object(merged)
     assert isinstance(cfg, WirelessConfig) and cfg.deployment.num_sites == 2
-    with pytest.raises(ValueError, match="PathlossConfig.scenario"):
-        omegaconf.OmegaConf.to_object(omegaconf.OmegaConf.merge(base, {"pathloss": {"scenario": "x"}}))
+    bad = omegaconf.OmegaConf.merge(base, {"pathloss": {"scenario": "x"}})
+    with pytest.raises(ValueError, match=r"PathlossConfig\.scenario"):
+        omegaconf.OmegaConf.to_object(bad)

@@ -11,9 +11,16 @@ from panama.wireless import FAMILY_LAYOUTS, WirelessConfig, default_deployment, 
 
 @pytest.mark.parametrize(
     ("name", "family"),
-    [("warehouse-10-20-10-2-1", "warehouse"), ("random-32-32-10-s3", "random"),
-     ("room-32-32-4", "room"), ("empty-32-32", "empty"), ("maze-32-32-2-s0", "maze"),
-     ("den312d", "den"), ("/some/dir/Berlin_1_256.map", "generic"), ("grid", "generic")],
+    [
+        ("warehouse-10-20-10-2-1", "warehouse"),
+        ("random-32-32-10-s3", "random"),
+        ("room-32-32-4", "room"),
+        ("empty-32-32", "empty"),
+        ("maze-32-32-2-s0", "maze"),
+        ("den312d", "den"),
+        ("/some/dir/Berlin_1_256.map", "generic"),
+        ("grid", "generic"),
+    ],
 )
 def test_family_from_name(name: str, family: str) -> None:
     assert map_family(name) == family
@@ -45,8 +52,9 @@ def test_warehouse_default_blackout_and_spread(seed: int) -> None:
     assert twin.deployment.num_sites == 3
 
 
-@pytest.mark.parametrize("name", ["random-32-32-10", "random-32-32-20", "room-32-32-4",
-                                  "maze-32-32-2"])
+@pytest.mark.parametrize(
+    "name", ["random-32-32-10", "random-32-32-20", "room-32-32-4", "maze-32-32-2"]
+)
 def test_32x32_defaults_give_spread(name: str) -> None:
     twin = get_twin(make_map(name, seed=0), WirelessConfig(), 0)
     s = twin.summary()

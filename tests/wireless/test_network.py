@@ -116,7 +116,9 @@ def test_exposure_coarse_blocks() -> None:
 
 
 def test_exposure_coarse_in_network(small_grid, small_cfg) -> None:
-    cfg = WirelessConfig(deployment=small_cfg.deployment, exposure=ExposureConfig("coarse", block=4))
+    cfg = WirelessConfig(
+        deployment=small_cfg.deployment, exposure=ExposureConfig("coarse", block=4)
+    )
     m = build_network(small_grid, cfg, seed=0).exposed_map()
     blk = m[:4, :4][~small_grid[:4, :4]]
     assert np.allclose(blk, blk[0])

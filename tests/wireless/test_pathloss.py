@@ -62,11 +62,13 @@ def test_pathloss_m2135_sma() -> None:
     d = D2D[:4]
     np.testing.assert_allclose(
         pathloss_db("m2135_sma", d, 35.0, 1.5, FC, True, building_h_m=10.0),
-        [69.525, 74.665, 80.011, 90.257], atol=0.01,
+        [69.525, 74.665, 80.011, 90.257],
+        atol=0.01,
     )
     np.testing.assert_allclose(
         pathloss_db("m2135_sma", d, 35.0, 1.5, FC, False, building_h_m=10.0),
-        [71.895, 81.009, 90.421, 108.065], atol=0.01,
+        [71.895, 81.009, 90.421, 108.065],
+        atol=0.01,
     )
 
 

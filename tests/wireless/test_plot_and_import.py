@@ -13,8 +13,10 @@ from panama.wireless.plot import main, plot_twin
 
 
 def test_import_does_not_pull_matplotlib_or_hydra() -> None:
-    code = ("import sys, panama.wireless; "
-            "print(any(m.split('.')[0] in ('matplotlib', 'hydra') for m in sys.modules))")
+    code = (
+        "import sys, panama.wireless; "
+        "print(any(m.split('.')[0] in ('matplotlib', 'hydra') for m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

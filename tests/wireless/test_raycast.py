@@ -78,6 +78,7 @@ def test_targets_subset_matches_full() -> None:
 def test_step_is_stable_on_axis_aligned_rays(step: float) -> None:
     blocked = np.zeros((5, 9), dtype=bool)
     blocked[:, 4] = True
-    los, runs = los_and_runs(blocked, (0.5, 2.5), 35.0, 1.5, targets=np.array([[2, 8], [2, 3]]),
-                             step_cells=step)
+    _, runs = los_and_runs(
+        blocked, (0.5, 2.5), 35.0, 1.5, targets=np.array([[2, 8], [2, 3]]), step_cells=step
+    )
     np.testing.assert_array_equal(runs, [1, 0])

@@ -68,8 +68,9 @@ def test_real_and_imaginary_fields_independent() -> None:
 
 def test_site_fields_scale_and_inter_site_correlation() -> None:
     rng = np.random.default_rng(3)
-    draws = np.stack([site_fields(2, 16, 16, 1.0, 6.0, 20.0, rng, inter_site_rho=0.5)
-                      for _ in range(200)])  # (200, 2, 16, 16)
+    draws = np.stack(
+        [site_fields(2, 16, 16, 1.0, 6.0, 20.0, rng, inter_site_rho=0.5) for _ in range(200)]
+    )  # (200, 2, 16, 16)
     corr = (draws[:, 0] * draws[:, 1]).mean() / 36.0
     assert abs(corr - 0.5) <= 0.06
     assert abs((draws**2).mean() / 36.0 - 1.0) <= 0.1

@@ -75,8 +75,13 @@ def test_stochastic_los_follows_probability() -> None:
     """Spatially consistent LoS: per-distance LoS share over seeds tracks P_LOS(d2D)."""
     grid = np.zeros((40, 40), dtype=bool)
     dep = DeploymentConfig(sites=[[-20.0, 20.0]], cell_size_m=3.0)
-    cfg = WirelessConfig(deployment=dep, los_mode="stochastic", h_bs_m=10.0,
-                         pathloss=PathlossConfig(scenario="38901_umi"), shadowing=NO_SHADOW)
+    cfg = WirelessConfig(
+        deployment=dep,
+        los_mode="stochastic",
+        h_bs_m=10.0,
+        pathloss=PathlossConfig(scenario="38901_umi"),
+        shadowing=NO_SHADOW,
+    )
     los = np.stack([NetworkTwin(grid, cfg, seed=s).los[0] for s in range(40)])  # (40, 40, 40)
     xy = _cell_centres(grid.shape, 3.0)
     d2d = np.hypot(xy[:, 0] + 20.0, xy[:, 1] - 20.0).reshape(40, 40)
@@ -128,11 +133,21 @@ def test_validity_warning_once(small_grid, small_cfg) -> None:
 
 
 def test_every_scenario_runs(small_grid, small_cfg) -> None:
-    for name in ("36873_uma", "38901_umi", "38901_uma", "38901_inf_sl", "38901_inf_dl",
-                 "38901_inf_sh", "38901_inf_dh"):
+    for name in (
+        "36873_uma",
+        "38901_umi",
+        "38901_uma",
+        "38901_inf_sl",
+        "38901_inf_dl",
+        "38901_inf_sh",
+        "38901_inf_dh",
+    ):
         for mode in ("raycast", "stochastic"):
-            cfg = WirelessConfig(deployment=small_cfg.deployment, los_mode=mode,
-                                 pathloss=PathlossConfig(scenario=name))
+            cfg = WirelessConfig(
+                deployment=small_cfg.deployment,
+                los_mode=mode,
+                pathloss=PathlossConfig(scenario=name),
+            )
             twin = NetworkTwin(small_grid, cfg, seed=0)
             assert np.isfinite(twin.sinr_db).all(), (name, mode)
 
