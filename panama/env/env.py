@@ -273,10 +273,10 @@ class PanamaEnv(EnvBase):
             self.reset()
         ids = list(range(self._nb)) if env_ids is None else [int(i) for i in env_ids]
         n, r = self.num_agents, len(ids)
-        st = np.broadcast_to(np.asarray(starts, dtype=np.int64), (r, n, 2))
-        gl = np.broadcast_to(np.asarray(goals, dtype=np.int64), (r, n, 2))
+        st = np.broadcast_to(np.asarray(starts, dtype=np.int64), (r, n, 2)).copy()
+        gl = np.broadcast_to(np.asarray(goals, dtype=np.int64), (r, n, 2)).copy()
         tb = np.arange(n) if tiebreak is None else np.asarray(tiebreak, dtype=np.int64)
-        tb = np.broadcast_to(tb, (r, n))
+        tb = np.broadcast_to(tb, (r, n)).copy()
         grid = self._pool[map_index]
         for cells in (st, gl):
             if not grid.is_free(cells).all() or any(len(np.unique(c, axis=0)) != n for c in cells):

@@ -11,15 +11,17 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
 
 from panama.maps import GridMap
-from panama.wireless.interface import NetworkView
 
-NetworkBuilder = Callable[[GridMap, int], NetworkView]
+if TYPE_CHECKING:  # panama.wireless is imported only when the network is on
+    from panama.wireless.interface import NetworkView
+
+NetworkBuilder = Callable[[GridMap, int], "NetworkView"]
 
 _CACHE: OrderedDict[tuple[str, str, int], tuple[torch.Tensor, ...]] = OrderedDict()
 _CACHE_SIZE = 64

@@ -16,7 +16,7 @@ the pairwise rule is evaluated directly (O(N²·m), for small N).
 from __future__ import annotations
 
 import torch
-from torchrl.data import Bounded, Composite, Unbounded
+from torchrl.data import Bounded, Composite
 
 
 class Observer:
@@ -60,8 +60,8 @@ class Observer:
         return Composite(
             spatial=Bounded(0.0, 1.0, shape=(*lead, self.channels, self.v, self.v),
                             dtype=torch.float32, device=self.device),
-            vector=Unbounded(shape=(*lead, 3 + 2 * self.k), dtype=torch.float32,
-                             device=self.device),
+            vector=Bounded(-1.0, 1.0, shape=(*lead, 3 + 2 * self.k), dtype=torch.float32,
+                           device=self.device),
             shape=lead, device=self.device,
         )
 
