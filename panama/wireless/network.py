@@ -7,6 +7,8 @@ flat tensors cached per device.
 
 from __future__ import annotations
 
+from weakref import WeakKeyDictionary
+
 import numpy as np
 import torch
 
@@ -110,8 +112,15 @@ class WirelessNetwork:
         }
 
 
+_NETWORKS: WeakKeyDictionary[NetworkTwin, WirelessNetwork] = WeakKeyDictionary()
+
+
 def build_network(
     grid: object, cfg: WirelessConfig | None = None, seed: int = 0
 ) -> WirelessNetwork:
     """NetworkView for a map (GridMap or (H, W) bool array), cached per (map, config, seed)."""
-    return WirelessNetwork(get_twin(grid, cfg, seed))
+    twin = get_twin(grid, cfg, seed)
+    net = _NETWORKS.get(twin)
+    if net is None:
+        net = _NETWORKS[twin] = WirelessNetwork(twin)
+    return net

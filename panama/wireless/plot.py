@@ -27,11 +27,18 @@ def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> P
     cell = dep.cell_size_m
     h, w = twin.free.shape
     sites = np.asarray(dep.sites, dtype=np.float64) / cell  # (I, 2) in cell units (x, y)
-    # Extent in cell units with cell (r, c) spanning [c, c+1) x [r, r+1); include off-map sites.
-    x_lo, x_hi = min(0.0, sites[:, 0].min() - 3), max(float(w), sites[:, 0].max() + 3)
-    y_lo, y_hi = min(0.0, sites[:, 1].min() - 3), max(float(h), sites[:, 1].max() + 3)
-    span = max(x_hi - x_lo, y_hi - y_lo)
-    arrow = 0.06 * span
+    # Cell (r, c) spans [c, c+1) x [r, r+1). Far sites are drawn in a margin around the map, on
+    # the line from the map centre towards them, labelled with their true position.
+    margin = 0.16 * max(h, w)
+    x_lo, x_hi, y_lo, y_hi = -margin, w + margin, -margin, h + margin
+    centre = np.array([w / 2.0, h / 2.0])
+    shown = []
+    for x, y in sites:
+        d = np.array([x, y]) - centre
+        half = np.array([w / 2.0 + 0.6 * margin, h / 2.0 + 0.6 * margin])
+        scale = min(1.0, float(np.min(half / np.maximum(np.abs(d), 1e-9))))
+        shown.append((centre + scale * d, scale < 1.0))
+    arrow = 0.35 * margin
 
     aspect = (y_hi - y_lo) / (x_hi - x_lo)
     fig_w = 11.0
@@ -58,17 +65,19 @@ def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> P
         label=f"blackout (SINR < {twin.cfg.kappa_db:g} dB)",
     )
     bore = np.radians(np.asarray(dep.sector_boresights_deg, dtype=np.float64))
-    for i, (x, y) in enumerate(sites):
-        ax.plot(x, y, marker="^", ms=9, c="white", mec="black", zorder=5)
+    for i, ((px, py), far) in enumerate(shown):
+        ax.plot(px, py, marker="^", ms=9, c="white", mec="black", zorder=5)
         for b in bore:  # +y is the row direction, i.e. downward in the picture
             ax.annotate(
                 "",
-                xy=(x + arrow * np.cos(b), y + arrow * np.sin(b)),
-                xytext=(x, y),
-                arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.2},
+                xy=(px + arrow * np.cos(b), py + arrow * np.sin(b)),
+                xytext=(px, py),
+                arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.0},
                 zorder=4,
             )
-        ax.text(x, y - 0.03 * span, f"site {i}", ha="center", va="bottom", fontsize=8)
+        x_m, y_m = dep.sites[i]
+        label = f"site {i}" + (f"\n({x_m:g},\n{y_m:g}) m" if far else "")
+        ax.text(px, py + 0.5 * arrow, label, ha="center", va="top", fontsize=7, zorder=6)
     ax.set_xlim(x_lo, x_hi)
     ax.set_ylim(y_hi, y_lo)
     ax.set_xlabel(f"column (x = (col + 0.5)·{cell:g} m)")
@@ -84,7 +93,9 @@ def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> P
         fontsize=9,
     )
     fig.colorbar(img, ax=ax, label="SINR [dB]", fraction=0.03, pad=0.02)
-    ax.legend(loc="lower right", fontsize=7, markerscale=3, framealpha=0.8)
+    if any(far for _, far in shown):
+        ax.plot([], [], "^", c="white", mec="black", label="site (far ones drawn off-scale)")
+    ax.legend(loc="lower right", fontsize=7, markerscale=1.5, framealpha=0.8)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
