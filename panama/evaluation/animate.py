@@ -1,0 +1,124 @@
+"""Pick solutions of a run and render them: GIF animation + static SINR/trajectory PNG.
+
+Intentions drawn in the animation are the "next planned cells" of each policy kind: for a
+planner, the next cells of its own plan; for env-based policies (learned, random), the cells the
+env broadcasts as intentions (greedy descent of the agent's distance field, design §2).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from panama.evaluation.links import kappa_db, sinr_db_map
+from panama.evaluation.solutions import SavedSolution
+from panama.planning import distance_fields, next_cells
+
+if TYPE_CHECKING:
+    from panama.evaluation.config import EvalConfig
+    from panama.evaluation.runner import EvalRun
+
+INTENTION_STEPS = 5  # m, the communicated steps of design §2
+
+
+def broadcast_intentions(sol: SavedSolution, m: int = INTENTION_STEPS) -> np.ndarray:
+    """(T+1, N, m, 2): at every step, each agent's next m cells on its shortest path."""
+    grid = sol.grid()
+    fields = distance_fields(grid, sol.goals)  # (N, H, W) int32
+    return np.stack([next_cells(fields, pos, m) for pos in sol.paths]).astype(np.int64)
+
+
+def choose(run: EvalRun, cfg: EvalConfig) -> list[int]:
+    """Indices of the solutions to animate: the first ``cfg.animations`` instances of the first
+    seed, for every (policy, network) pair."""
+    picked: list[int] = []
+    counts: dict[tuple[str, bool], int] = {}
+    for i, row in enumerate(run.rows):
+        key = (row.policy, row.network)
+        if row.seed != cfg.seeds[0] or counts.get(key, 0) >= cfg.animations:
+            continue
+        counts[key] = counts.get(key, 0) + 1
+        picked.append(i)
+    return picked
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")
+
+
+def animate_solution(
+    sol: SavedSolution,
+    file: Path,
+    *,
+    kind: str,
+    max_frames: int = 200,
+    wireless_seed: int = 0,
+    title: str = "",
+) -> dict[str, Path]:
+    """GIF of ``sol`` (plus a PNG of its trajectories on the SINR heat map)."""
+    from panama.viz.animation import future_cells, render_gif
+    from panama.viz.heatmap import plot_episode
+
+    grid = sol.grid()
+    sinr = sinr_db_map(grid, wireless_seed)
+    if kind == "planner":
+        intentions = future_cells(sol.paths, INTENTION_STEPS)
+    else:
+        intentions = broadcast_intentions(sol)
+    kappa = kappa_db() if sinr is not None else None
+    gif = render_gif(
+        file,
+        grid.blocked,
+        sol.paths,
+        sol.goals,
+        sinr_db=sinr,
+        intentions=intentions,
+        kappa_db=kappa,
+        title=title,
+        max_frames=max_frames,
+    )
+    png = plot_episode(
+        file.with_suffix(".png"), grid.blocked, sol.paths, sol.goals, sinr_db=sinr, title=title
+    )
+    return {f"gif_{file.stem}": gif, f"episode_{file.stem}": png}
+
+
+def animate_run(
+    run: EvalRun, cfg: EvalConfig, out_dir: Path, kinds: Sequence[tuple[str, str]] | None = None
+) -> dict[str, Path]:
+    """Render the chosen solutions of ``run`` into ``out_dir``; returns {name: file}."""
+    from panama.evaluation.policies import resolve_policies
+
+    if kinds is None:
+        kinds = [(spec.name, spec.kind) for spec in resolve_policies(cfg.policies)]
+    kind_of = dict(kinds)
+    files: dict[str, Path] = {}
+    for i in choose(run, cfg):
+        row, sol = run.rows[i], run.solutions[i]
+        if sol.paths.ndim != 3 or sol.paths.shape[0] < 2:
+            continue
+        net = "net" if row.network else "nonet"
+        stem = _slug(f"{row.policy}_{net}_{row.scenario}_n{row.agents}")
+        verdict = "solved" if row.solved else ("INVALID" if not row.valid else "unsolved")
+        title = (
+            f"{row.policy} (network {'on' if row.network else 'off'}) · {row.scenario} · "
+            f"N={row.agents} · {verdict}"
+        )
+        files.update(
+            animate_solution(
+                sol,
+                out_dir / f"{stem}.gif",
+                kind=kind_of.get(row.policy, "planner"),
+                max_frames=cfg.animation_max_frames,
+                wireless_seed=cfg.wireless_seed,
+                title=title,
+            )
+        )
+    return files
+
+
+__all__ = ["animate_run", "animate_solution", "broadcast_intentions", "choose"]

@@ -1,0 +1,158 @@
+"""Typed configuration of an evaluation run (``python -m panama.evaluate``).
+
+Plain dataclasses with real defaults: Hydra composes YAML overrides into them (the entry point
+registers them in the ConfigStore), and library code can build them directly. Fields that accept
+"one value or a list" on the command line (``agents=8`` or ``agents=[8,16]``) are typed ``Any``
+and normalized to lists in ``__post_init__``, which also checks every field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+DEFAULT_FAMILY = "random-32-32-10"
+
+
+def _as_list(value: Any) -> list[Any]:
+    if value is None:
+        return []
+    if isinstance(value, str | int | float | bool):
+        return [value]
+    return list(value)
+
+
+def _as_bool(owner: str, value: Any) -> bool:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.lower() in ("true", "false", "on", "off"):
+        return value.lower() in ("true", "on")
+    raise ValueError(f"{owner} must be true/false, got {value!r}")
+
+
+@dataclass
+class InstancesConfig:
+    """Generated instances of a map family, used when no scenario files are given.
+
+    Attributes:
+        family: map family name (``random-32-32-10``, ``room-32-32-4``, ...) or a ``.map`` path;
+            ``None`` = ``random-32-32-10`` when ``scenarios`` is empty too.
+        count: instances per agent count; instance ``k`` lives on the family's map drawn with
+            seed ``seed + k`` (a ``.map`` path or the warehouse layout is the same map each time).
+        seed: base seed of maps and of starts/goals (independent of the run ``seeds``).
+        swap_fraction: share of agent pairs generated as swapped head-on pairs (the env default).
+    """
+
+    family: str | None = None
+    count: int = 25
+    seed: int = 0
+    swap_fraction: float = 1.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
+            raise ValueError(f"instances.count must be an int >= 1, got {self.count!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"instances.seed must be an int >= 0, got {self.seed!r}")
+        if not 0.0 <= float(self.swap_fraction) <= 1.0:
+            raise ValueError(f"instances.swap_fraction must be in [0, 1], got {self.swap_fraction}")
+
+
+@dataclass
+class EvalConfig:
+    """One evaluation run: policies x instances x seeds x network settings.
+
+    Attributes:
+        policy: one policy (shorthand for ``policies=[...]``); both may be given, ``policy`` first.
+        policies: baseline names (``pibt``, ``lacam``, ``independent``, ``random``, ``pibt_net``,
+            ``lacam_net``) or checkpoint paths (anything ending in ``.pt`` or an existing file).
+        scenarios: ``.scen`` files and/or folders of them (searched recursively).
+        map: the ``.map`` to use when it is not found next to the scenarios.
+        scenario_limit: at most this many scenario files per map (``None`` = all), in name order.
+        agents: agent counts N; instance = the first N agents of each scenario (MovingAI rule).
+        instances: generated instances (when ``scenarios`` is empty).
+        max_steps: horizon of planners and rollouts; longer plans count as failures.
+        time_limit_s: planner time limit per instance (LaCAM*'s anytime budget).
+        seeds: run seeds (planner tie-breaks, random policy, env); each seed is a separate row.
+        network: what the policies see: ``false`` (no SINR), ``true`` (the SINR map), or a list
+            ``[false,true]`` to run both. Link metrics are measured regardless (``link_metrics``).
+        link_metrics: measure SINR and blackouts along every solution with D-Net's default
+            deployment for the map (needs ``panama.wireless``; NaN columns when unavailable).
+        wireless_seed: D-Net seed (shadowing) for both the policies' map and the metrics.
+        workers: instance-level parallelism; ``0``/``1`` = in this process, ``k`` = k spawned
+            worker processes.
+        rollout_batch: learned/random policies run this many same-shape instances in one env.
+        device: torch device of learned-policy rollouts.
+        progress: show a tqdm progress bar over instances.
+        save_paths: write ``paths.npz`` (every solution, reloadable with ``load_paths``).
+        plots: write the PNG plots.
+        animations: number of GIF animations (first instances, first seed, one per policy).
+        animation_max_frames: longest GIF (later steps are subsampled).
+        out_dir: where results go; ``None`` = the current directory (Hydra's run dir).
+    """
+
+    policy: str | None = None
+    policies: Any = None
+    scenarios: Any = None
+    map: str | None = None
+    scenario_limit: int | None = None
+    agents: Any = field(default_factory=lambda: [8])
+    instances: InstancesConfig = field(default_factory=InstancesConfig)
+    max_steps: int = 1000
+    time_limit_s: float = 10.0
+    seeds: Any = field(default_factory=lambda: [0])
+    network: Any = False
+    link_metrics: bool = True
+    wireless_seed: int = 0
+    workers: int = 0
+    rollout_batch: int = 16
+    device: str = "cpu"
+    progress: bool = True
+    save_paths: bool = True
+    plots: bool = True
+    animations: int = 1
+    animation_max_frames: int = 200
+    out_dir: str | None = None
+
+    def __post_init__(self) -> None:
+        if isinstance(self.instances, dict):
+            self.instances = InstancesConfig(**self.instances)
+        names = ([self.policy] if self.policy else []) + [str(p) for p in _as_list(self.policies)]
+        self.policies = list(dict.fromkeys(names)) or ["pibt"]
+        self.policy = None
+        self.scenarios = [str(s) for s in _as_list(self.scenarios)]
+        if self.scenarios and self.instances.family is not None:
+            raise ValueError("give either scenarios= or instances.family=, not both")
+        self.agents = [int(n) for n in _as_list(self.agents)]
+        if not self.agents or min(self.agents) < 1:
+            raise ValueError(f"agents must list counts >= 1, got {self.agents}")
+        self.seeds = [int(s) for s in _as_list(self.seeds)]
+        if not self.seeds:
+            raise ValueError("seeds must list at least one seed")
+        self.network = list(dict.fromkeys(_as_bool("network", v) for v in _as_list(self.network)))
+        if not self.network:
+            raise ValueError("network must be true, false or a list of them")
+        for name, lo in (
+            ("max_steps", 1),
+            ("workers", 0),
+            ("rollout_batch", 1),
+            ("animations", 0),
+            ("animation_max_frames", 2),
+            ("wireless_seed", 0),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+                raise ValueError(f"{name} must be an int >= {lo}, got {value!r}")
+        if self.scenario_limit is not None and self.scenario_limit < 1:
+            raise ValueError(f"scenario_limit must be >= 1 or null, got {self.scenario_limit}")
+        if not float(self.time_limit_s) > 0:
+            raise ValueError(f"time_limit_s must be > 0, got {self.time_limit_s}")
+
+    @property
+    def family(self) -> str | None:
+        """The generated-instance family, or None in scenario mode."""
+        if self.scenarios:
+            return None
+        return self.instances.family or DEFAULT_FAMILY
+
+
+__all__ = ["DEFAULT_FAMILY", "EvalConfig", "InstancesConfig"]

@@ -1,0 +1,145 @@
+"""Env-based policies (a learned checkpoint, or uniform random actions) rolled out in PanamaEnv.
+
+A batch of same-map, same-N instances runs in one env (``batch_size=[B]``, starts and goals
+installed with ``PanamaEnv.set_state``); agents' cells are recorded after every step into
+paths (T+1, N, 2). Row b's episode ends at the first step where all its agents stand on their
+goals (the env's ``terminated``) or at ``max_steps``; its path is cut there. D-Net inside the env
+is built with the evaluation's wireless seed, so the policy sees the same SINR map that the
+link metrics measure.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import torch
+
+from panama.env import EnvConfig, FixedInstances, PanamaEnv, keys
+from panama.evaluation.instances import Instance
+from panama.evaluation.policies import Outcome, PolicySpec, Settings
+from panama.maps import GridMap
+
+Policy = Callable[[Any], Any]  # TensorDict with observations -> TensorDict with ("agents","action")
+
+
+def _network(grid: GridMap, _pool_seed: int, *, seed: int) -> Any:
+    from panama.wireless import WirelessConfig, build_network
+
+    return build_network(grid, WirelessConfig(), seed)
+
+
+@functools.lru_cache(maxsize=4)
+def load_checkpoint(path: str) -> tuple[Policy, EnvConfig]:
+    """``panama.training.load_policy(path)`` -> (greedy policy, the env config it trained on)."""
+    from panama.training import load_policy  # the training worker's API
+
+    loaded = load_policy(path)
+    if isinstance(loaded, tuple):
+        policy, env_cfg = loaded[0], loaded[1]
+    else:
+        policy = loaded.policy
+        env_cfg = getattr(loaded, "env_config", None) or loaded.env_cfg
+    return policy, env_cfg
+
+
+class RandomPolicy:
+    """Uniform random actions for every agent (the floor any learned policy must beat)."""
+
+    def __init__(self, seed: int) -> None:
+        self.gen = torch.Generator().manual_seed(int(seed))
+
+    def __call__(self, td: Any) -> Any:
+        shape = td.get(keys.VECTOR).shape[:-1]  # (*B, N)
+        td.set(keys.ACTION, torch.randint(0, 5, shape, generator=self.gen).to(td.device))
+        return td
+
+
+def make_env(base: EnvConfig, instances: Sequence[Instance], settings: Settings) -> PanamaEnv:
+    """A B-row env on the instances' map, with their starts/goals ready to be installed."""
+    first = instances[0]
+    cfg = dataclasses.replace(
+        base,
+        map=first.map_source,
+        num_agents=first.num_agents,
+        max_steps=settings.max_steps,
+        network=settings.network,
+        scenario=None,
+        starts=None,
+        goals=None,
+        seed=settings.seed,
+    )
+    builder = functools.partial(_network, seed=settings.wireless_seed)
+    gen = FixedInstances(first.grid(), first.starts, first.goals)
+    return PanamaEnv(
+        cfg,
+        batch_size=[len(instances)],
+        device=settings.device,
+        seed=settings.seed,
+        generator=gen,
+        network_builder=builder,
+    )
+
+
+def rollout(
+    env: PanamaEnv, policy: Policy, instances: Sequence[Instance], seed: int
+) -> tuple[list[np.ndarray], float]:
+    """Run ``policy`` on every instance (one env row each) until done; returns paths and wall s.
+
+    Returns:
+        paths: per instance (T_b+1, N, 2) int64 (row, col).
+        wall_s: seconds for the whole batch (set-up of the episodes included).
+    """
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    b, n, w = len(instances), instances[0].num_agents, env.width
+    rng = np.random.default_rng(seed)
+    tiebreak = np.stack([rng.permutation(n) for _ in range(b)])  # (B, N), as reset draws it
+    t0 = time.perf_counter()
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.set_state(
+            np.stack([i.starts for i in instances]),
+            np.stack([i.goals for i in instances]),
+            tiebreak=tiebreak,
+        )
+        cells = [env.state.cell.cpu().clone()]  # list of (B, N) int64 flat cells
+        end = torch.full((b,), -1, dtype=torch.int64)
+        end[(env.state.cell == env.state.goal).all(-1).cpu()] = 0
+        for t in range(1, env.max_steps + 1):
+            if bool((end >= 0).all()):
+                break
+            td = env.step(policy(td))
+            cells.append(env.state.cell.cpu().clone())
+            finished = td.get(("next", keys.TERMINATED)).reshape(b).cpu()
+            end[(end < 0) & finished] = t
+            td = td.get("next")
+    wall = time.perf_counter() - t0
+    flat = torch.stack(cells)  # (T+1, B, N)
+    end[end < 0] = flat.shape[0] - 1
+    grid_cells = torch.stack([flat // w, flat % w], dim=-1).numpy()  # (T+1, B, N, 2)
+    return [grid_cells[: int(end[k]) + 1, k].astype(np.int64) for k in range(b)], wall
+
+
+def run_env_policy(
+    spec: PolicySpec, instances: Sequence[Instance], settings: Settings
+) -> list[Outcome]:
+    """Roll out ``spec`` (``random`` or a checkpoint) on a batch of same-map, same-N instances."""
+    if spec.kind == "checkpoint":
+        policy, base = load_checkpoint(spec.target)
+    else:
+        policy, base = RandomPolicy(settings.seed), EnvConfig()
+    try:
+        env = make_env(base, instances, settings)
+        paths, wall = rollout(env, policy, instances, settings.seed)
+    except Exception as exc:  # a crashing policy fails its instances, not the run
+        msg = f"{type(exc).__name__}: {exc}"
+        return [Outcome(i.starts[None].astype(np.int64), 0.0, error=msg) for i in instances]
+    per = wall / len(instances)
+    return [Outcome(p, per, info={"batch": len(instances)}) for p in paths]
+
+
+__all__ = ["RandomPolicy", "load_checkpoint", "make_env", "rollout", "run_env_policy"]
