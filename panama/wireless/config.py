@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -31,7 +32,7 @@ def _check_finite(
     allow_inf: bool = False,
 ) -> None:
     where = f"{owner}.{name}"
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{where} must be a number, got {value!r}")
     if math.isnan(value) or (math.isinf(value) and not allow_inf):
         raise ValueError(f"{where} must be a finite number, got {value!r}")
@@ -60,7 +61,8 @@ class DeploymentConfig:
         cell_size_m: edge length of one grid cell.
     """
 
-    sites: list[list[float]] = field(default_factory=list)
+    # list[Any], not list[list[float]]: OmegaConf rejects YAML ints inside nested float lists.
+    sites: list[Any] = field(default_factory=list)
     sector_boresights_deg: list[float] = field(default_factory=lambda: [30.0, 150.0, 270.0])
     cell_size_m: float = 1.0
 
@@ -69,7 +71,7 @@ class DeploymentConfig:
         if len(self.sites) == 0:
             raise ValueError(f"{owner}.sites must list at least one (x_m, y_m) site, got none")
         for i, site in enumerate(self.sites):
-            if len(site) != 2:
+            if isinstance(site, str) or not hasattr(site, "__len__") or len(site) != 2:
                 raise ValueError(f"{owner}.sites[{i}] must be (x_m, y_m), got {site!r}")
             for v in site:
                 _check_finite(owner, f"sites[{i}]", v)
@@ -78,6 +80,9 @@ class DeploymentConfig:
         for i, b in enumerate(self.sector_boresights_deg):
             _check_finite(owner, f"sector_boresights_deg[{i}]", b)
         _check_finite(owner, "cell_size_m", self.cell_size_m, positive=True)
+        # Canonical floats, so equal layouts give equal cache keys whatever their spelling.
+        self.sites = [[float(x), float(y)] for x, y in self.sites]
+        self.sector_boresights_deg = [float(b) for b in self.sector_boresights_deg]
 
     @property
     def num_sites(self) -> int:

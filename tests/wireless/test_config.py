@@ -47,6 +47,8 @@ def test_defaults_match_spec() -> None:
     [
         (lambda: DeploymentConfig(sites=[]), "DeploymentConfig.sites", "at least one"),
         (lambda: DeploymentConfig(sites=[[1.0, 2.0, 3.0]]), r"DeploymentConfig.sites\[0\]", "x_m"),
+        (lambda: DeploymentConfig(sites=[5.0]), r"DeploymentConfig.sites\[0\]", "x_m"),
+        (lambda: DeploymentConfig(sites=[["a", 0.0]]), r"sites\[0\]", "number"),
         (lambda: DeploymentConfig(sites=[[float("nan"), 0.0]]), r"sites\[0\]", "finite"),
         (lambda: DeploymentConfig(sites=[[0, 0]], cell_size_m=0.0), "cell_size_m", "> 0"),
         (lambda: DeploymentConfig(sites=[[0, 0]], sector_boresights_deg=[]), "boresights", "one"),
@@ -97,6 +99,8 @@ def test_cache_key_is_value_based() -> None:
     b = WirelessConfig(deployment=DeploymentConfig(sites=[(0.0, 1.0)]))
     c = WirelessConfig(deployment=DeploymentConfig(sites=[[0.0, 2.0]]))
     assert a.cache_key() != c.cache_key()
+    assert a.cache_key() == b.cache_key()
+    assert DeploymentConfig(sites=[(0, 1)]).sites == [[0.0, 1.0]]
     assert WirelessConfig().cache_key() == WirelessConfig().cache_key()
     assert isinstance(b.cache_key(), str)
 
@@ -109,6 +113,9 @@ def test_omegaconf_structured_roundtrip() -> None:
     )
     cfg = omegaconf.OmegaConf.to_object(merged)
     assert isinstance(cfg, WirelessConfig) and cfg.deployment.num_sites == 2
+    yaml = omegaconf.OmegaConf.create("deployment:\n  sites: [[-200, 31], [80.5, -200]]\n")
+    cfg = omegaconf.OmegaConf.to_object(omegaconf.OmegaConf.merge(base, yaml))
+    assert cfg.deployment.sites == [[-200.0, 31.0], [80.5, -200.0]]
     bad = omegaconf.OmegaConf.merge(base, {"pathloss": {"scenario": "x"}})
     with pytest.raises(ValueError, match=r"PathlossConfig\.scenario"):
         omegaconf.OmegaConf.to_object(bad)
