@@ -1,7 +1,19 @@
-# Top-level training config. Defaults live in typed dataclasses (panama.training.config);
-# this file only selects config groups and overrides values.
+# Top-level training config. Defaults live in typed dataclasses (panama.training.config.TrainConfig,
+# registered as "train_schema" by panama/train.py); this file only selects group options and
+# overrides values. Presets: experiment=smoke | learning_curve | network.
 defaults:
+  - train_schema
+  - env: default
+  - model: dual_stream
+  - algo: ddqn
+  - optim: adamw
+  - buffer: prioritized
+  - collector: async
+  - curriculum: default
+  - logger: default
   - _self_
+  - experiment: null
 
-seed: 0
-device: auto
+env:
+  reward:
+    gamma: ${algo.gamma}  # PBRS must use the learner's discount

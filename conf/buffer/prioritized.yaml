@@ -1,0 +1,3 @@
+# Prioritized replay in RAM with compact observations (panama.training.buffer.BufferConfig).
+storage: memory
+compact: true

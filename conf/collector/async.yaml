@@ -1,0 +1,2 @@
+# Worker processes run ahead while the learner trains (MultiAsyncCollector).
+kind: async

@@ -1,0 +1,3 @@
+# In-process Collector, for debugging.
+kind: single
+num_workers: 1

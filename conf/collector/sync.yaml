@@ -1,0 +1,2 @@
+# Every batch gathers all workers' shares (MultiSyncCollector).
+kind: sync

@@ -1,0 +1,3 @@
+# PANAMA: D-Net on (SINR channel, network reward, link metrics), default deployment.
+network: true
+wireless: {}

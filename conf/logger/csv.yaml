@@ -1,0 +1,2 @@
+# CSV only.
+backends: [csv]

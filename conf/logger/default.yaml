@@ -1,0 +1,2 @@
+# CSV (always) + wandb, offline unless $WANDB_MODE says otherwise.
+backends: [csv, wandb]

@@ -1,0 +1,2 @@
+# CSV + TensorBoard event files.
+backends: [csv, tensorboard]

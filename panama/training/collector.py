@@ -1,0 +1,173 @@
+"""Actors: TorchRL collectors over batched PanamaEnvs, the weight push, and episode statistics.
+
+Each worker process builds its own ``PanamaEnv`` with ``batch_size=[B]`` (B episodes stepped as
+one tensor batch; cheaper than ParallelEnv on few cores) and runs a *copy* of the learner's
+epsilon-greedy actor. The learner pushes ``TensorDict.from_module(actor)`` on a schedule; the
+EGreedyModule's ``eps`` is a buffer of that module, so the current epsilon travels with the
+weights (torchrl-notes §4). Giving the collector the learner's own module would share its
+memory with the workers and bypass the push entirely.
+"""
+
+from __future__ import annotations
+
+import copy
+import gc
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torchrl.collectors import BaseCollector, Collector, MultiAsyncCollector, MultiSyncCollector
+from torchrl.envs import EnvBase, RewardSum, TransformedEnv
+
+from panama.env import EnvConfig, keys, make_env
+
+EPISODE_REWARD = (keys.AGENTS, "episode_reward")  # (*B, N, 1) running per-agent return
+
+
+@dataclass
+class CollectorConfig:
+    """Actor processes (``collector`` config group).
+
+    Attributes:
+        kind: ``async`` (MultiAsyncCollector: workers run ahead while the learner trains),
+            ``sync`` (MultiSyncCollector: one batch gathers every worker's share) or ``single``
+            (in-process Collector, for debugging).
+        num_workers: worker processes (ignored by ``single``).
+        envs_per_worker: B, episodes each worker's PanamaEnv steps as one batch.
+        frames_per_batch: env-steps (B x T) a worker contributes to one batch; a sync batch
+            holds ``num_workers`` times as many. Agent transitions = env-steps x N.
+        weight_sync_interval: push fresh weights (and epsilon) every this many batches.
+        worker_threads: torch intra-op threads in each worker (1 keeps workers from fighting
+            over a few cores; 0 leaves torch's default).
+        start_method: how worker processes start: ``spawn`` (TorchRL's default, safe with
+            CUDA; each worker re-imports torch, several seconds on a busy 2-core box) or
+            ``fork`` (CPU-only learners on Linux; starts in about a second).
+    """
+
+    kind: str = "async"
+    num_workers: int = 2
+    envs_per_worker: int = 16
+    frames_per_batch: int = 256
+    weight_sync_interval: int = 1
+    worker_threads: int = 1
+    start_method: str = "spawn"
+
+    def __post_init__(self) -> None:
+        if self.kind not in COLLECTORS:
+            raise ValueError(f"collector.kind must be one of {sorted(COLLECTORS)}")
+        if min(self.num_workers, self.envs_per_worker, self.weight_sync_interval) < 1:
+            raise ValueError("collector.num_workers, envs_per_worker, weight_sync_interval >= 1")
+        if self.frames_per_batch < self.envs_per_worker:
+            raise ValueError("collector.frames_per_batch must be >= collector.envs_per_worker")
+        if self.start_method not in ("spawn", "fork", "forkserver"):
+            raise ValueError("collector.start_method must be spawn, fork or forkserver")
+
+
+def make_train_env(cfg: EnvConfig, batch_size: int, seed: int, threads: int = 0) -> TransformedEnv:
+    """PanamaEnv ``[batch_size]`` plus a RewardSum of each agent's return (picklable factory)."""
+    if threads > 0:
+        torch.set_num_threads(threads)
+    env = make_env(cfg, batch_size=[batch_size], seed=seed)
+    return TransformedEnv(env, RewardSum(in_keys=[keys.REWARD], out_keys=[EPISODE_REWARD]))
+
+
+def worker_seeds(seed: int, stage: int, generation: int, count: int) -> list[int]:
+    """Distinct env seeds per (run seed, stage, collector generation, worker)."""
+    state = np.random.SeedSequence([seed, stage, generation]).generate_state(count)
+    return [int(s) % (2**31 - 1) for s in state]
+
+
+def _env_fns(
+    cfg: CollectorConfig, env_cfg: EnvConfig, seeds: list[int]
+) -> list[Callable[[], EnvBase]]:
+    return [
+        partial(make_train_env, env_cfg, cfg.envs_per_worker, s, cfg.worker_threads) for s in seeds
+    ]
+
+
+def _frames(cfg: CollectorConfig) -> int:
+    """Per-worker frames rounded up to a multiple of B (whole env rows per step)."""
+    return math.ceil(cfg.frames_per_batch / cfg.envs_per_worker) * cfg.envs_per_worker
+
+
+def _multi_async(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
+    return MultiAsyncCollector(
+        _env_fns(cfg, env_cfg, seeds), actor, frames_per_batch=_frames(cfg), total_frames=-1
+    )
+
+
+def _multi_sync(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
+    return MultiSyncCollector(
+        _env_fns(cfg, env_cfg, seeds),
+        actor,
+        frames_per_batch=_frames(cfg) * len(seeds),
+        total_frames=-1,
+    )
+
+
+def _single(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
+    env = make_train_env(env_cfg, cfg.envs_per_worker, seeds[0])
+    return Collector(env, actor, frames_per_batch=_frames(cfg), total_frames=-1)
+
+
+COLLECTORS: dict[str, Callable[..., BaseCollector]] = {
+    "async": _multi_async,
+    "sync": _multi_sync,
+    "single": _single,
+}
+
+
+def make_collector(
+    cfg: CollectorConfig,
+    env_cfg: EnvConfig,
+    actor: TensorDictModuleBase,
+    seeds: list[int],
+) -> BaseCollector:
+    """A collector running a CPU deep copy of ``actor`` (never the learner's module itself).
+
+    ``seeds`` gives one env seed per worker (``single`` uses the first).
+    """
+    worker_actor = copy.deepcopy(actor).to("cpu")
+    count = 1 if cfg.kind == "single" else cfg.num_workers
+    if cfg.kind != "single":  # TorchRL uses the global start method when one is set
+        torch.multiprocessing.set_start_method(cfg.start_method, force=True)
+    if len(seeds) < count:
+        raise ValueError(f"need {count} seeds, got {len(seeds)}")
+    return COLLECTORS[cfg.kind](cfg, env_cfg, worker_actor, seeds[:count])
+
+
+def push_weights(collector: BaseCollector, actor: TensorDictModuleBase) -> None:
+    """Send the learner's current parameters and buffers (eps included) to every worker."""
+    weights = TensorDict.from_module(actor).data.to("cpu")
+    collector.update_policy_weights_(weights)
+
+
+def close_collector(collector: BaseCollector | None) -> None:
+    """Shut workers down; ``gc.collect`` avoids the exit hang of torchrl-notes pitfall 10."""
+    if collector is None:
+        return
+    try:
+        collector.shutdown()
+    finally:
+        del collector
+        gc.collect()
+
+
+def finished_episodes(batch: TensorDictBase) -> TensorDict:
+    """Metrics of the episodes that ended inside ``batch`` ([*B, T]) -> TensorDict ``[E]``.
+
+    Fields: every ``("episode", ...)`` metric of the env (length, success, makespan,
+    sum_of_costs, isr, collisions, path_conflicts, and SINR/blackouts with the network on) plus
+    ``return``, the agents' mean undiscounted return. Each is ``(E,)``.
+    """
+    done = batch.get(("next", keys.DONE)).squeeze(-1)  # (*B, T) bool
+    ended = batch.get(("next", keys.EPISODE))[done]  # (E,) leaves (E, 1)
+    out = ended.apply(lambda x: x.squeeze(-1).to(torch.float32))
+    ret = batch.get(("next", *EPISODE_REWARD))[done]  # (E, N, 1)
+    out.set("return", ret.mean(dim=(-2, -1)))
+    return out

@@ -1,0 +1,136 @@
+"""Curriculum stages (design §4), greedy evaluation on held-out seeds, and graduation.
+
+A stage fixes the map family, the number of agents and the episode limit; every other env
+setting comes from the base ``env`` config. A new N changes the specs, so each stage gets new
+collectors (and a new, empty replay buffer). The policy graduates when its greedy success rate
+(epsilon = 0, ``ExplorationType.DETERMINISTIC``) on ``eval_episodes`` held-out episodes reaches
+``threshold``. The evaluation env is seeded with ``eval_seed + stage`` at every evaluation, so
+each evaluation of a stage sees the same maps and instances, none of which training saw
+(training workers draw their own 31-bit seeds; their map pools are different generator draws).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torchrl.envs import EnvBase
+from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
+
+from panama.env import EnvConfig, keys
+
+
+@dataclass
+class StageConfig:
+    """One curriculum stage: which episodes the agents train on."""
+
+    name: str = "Random-32x32-2"
+    map: str = "random-32-32-10"
+    num_agents: int = 2
+    max_steps: int = 200
+
+
+def _paper_stages() -> list[StageConfig]:
+    return [
+        StageConfig("Random-32x32-2", "random-32-32-10", 2, 200),
+        StageConfig("Random-32x32-4", "random-32-32-10", 4, 200),
+        StageConfig("Room-32x32-4", "room-32-32-4", 4, 300),
+        StageConfig("Room-32x32-6", "room-32-32-4", 6, 300),
+        StageConfig("Room-32x32-8", "room-32-32-4", 8, 300),
+        StageConfig("Warehouse-161x63-8", "warehouse-10-20-10-2-1", 8, 1000),
+    ]
+
+
+@dataclass
+class CurriculumConfig:
+    """Stages and graduation (``curriculum`` config group).
+
+    Attributes:
+        stages: the stage list, easiest first (default: the six stages of design §4).
+        start_stage: index of the first stage to train (a resumed run continues where it was).
+        stop_stage: index of the last stage to train (inclusive); -1 = the last stage.
+        threshold: graduation when greedy success >= threshold (Gamma_c).
+        eval_interval_agent_steps: agent-steps of training between two evaluations.
+        eval_episodes: held-out episodes per evaluation (one batched env of that size).
+        eval_seed: seed of the evaluation env of stage 0 (stage k uses eval_seed + k).
+        max_stage_agent_steps: agent-steps budget of one stage (0 = unlimited).
+        advance_on_budget: when a stage's budget runs out without graduation, move on to the
+            next stage (True) or end the run (False).
+    """
+
+    stages: list[StageConfig] = field(default_factory=_paper_stages)
+    start_stage: int = 0
+    stop_stage: int = -1
+    threshold: float = 0.9
+    eval_interval_agent_steps: int = 200_000
+    eval_episodes: int = 100
+    eval_seed: int = 1_000_003
+    max_stage_agent_steps: int = 50_000_000
+    advance_on_budget: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.stages:
+            raise ValueError("curriculum.stages must list at least one stage")
+        if not 0 <= self.start_stage <= self.last_stage:
+            raise ValueError(
+                f"curriculum.start_stage={self.start_stage} must be in [0, {self.last_stage}]"
+            )
+        if not 0.0 < self.threshold <= 1.0:
+            raise ValueError("curriculum.threshold must be in (0, 1]")
+        if self.eval_interval_agent_steps < 1 or self.eval_episodes < 1:
+            raise ValueError("curriculum.eval_interval_agent_steps, eval_episodes must be >= 1")
+
+    @property
+    def last_stage(self) -> int:
+        """Index of the last stage to train (``stop_stage`` resolved)."""
+        last = len(self.stages) - 1
+        stop = last if self.stop_stage < 0 else self.stop_stage
+        if stop > last:
+            raise ValueError(f"curriculum.stop_stage={self.stop_stage} > last stage {last}")
+        return stop
+
+
+def stage_env_config(base: EnvConfig, stage: StageConfig) -> EnvConfig:
+    """The env config of ``stage``: ``base`` with the stage's map, N and episode limit."""
+    return dataclasses.replace(
+        base, map=stage.map, num_agents=stage.num_agents, max_steps=stage.max_steps
+    )
+
+
+@torch.no_grad()
+def greedy_evaluation(
+    policy: TensorDictModuleBase, env: EnvBase, seed: int, device: torch.device | str = "cpu"
+) -> dict[str, float]:
+    """Run the first episode of every env row greedily; mean episode metrics over the rows.
+
+    ``env`` is a batched PanamaEnv ``[E]``; each of its E rows plays one episode (no auto-reset,
+    rows that finished early are stepped but ignored). Returns ``success`` (share of episodes
+    with all agents on their goals) and the means of the env's other episode metrics.
+    """
+    env.set_seed(seed)
+    td = env.reset()
+    rows = env.batch_size.numel()
+    final: TensorDictBase | None = None
+    finished = torch.zeros(rows, dtype=torch.bool)
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        for _ in range(env.max_steps):
+            td.set(keys.ACTION, policy(td.to(device)).get(keys.ACTION).to(td.device))
+            td = env.step(td)
+            episode = td.get(("next", keys.EPISODE))
+            if final is None:
+                final = episode.clone()
+            new = td.get(("next", keys.DONE)).reshape(rows) & ~finished
+            final[new] = episode[new]
+            finished |= new
+            if finished.all():
+                break
+            td = step_mdp(td)
+    assert final is not None
+    return {
+        k: float(v.to(torch.float32).mean())
+        for k, v in final.items(True, True)
+        if isinstance(k, str)
+    }

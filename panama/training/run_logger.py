@@ -1,0 +1,157 @@
+"""Run outputs: metrics through TorchRL loggers (CSV always, wandb offline by default,
+TensorBoard optional), an ``events.jsonl`` of curriculum events, the git revision, a tqdm bar.
+
+wandb is imported only when the ``wandb`` backend is selected; ``WANDB_MODE`` from the user's
+environment wins over ``logger.wandb_mode`` (default ``offline``: nothing leaves the machine).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from torchrl.record.loggers import Logger, get_logger
+
+log = logging.getLogger("panama.training")
+
+
+@dataclass
+class LoggerConfig:
+    """Metrics and progress (``logger`` config group).
+
+    Attributes:
+        backends: any of ``csv``, ``wandb``, ``tensorboard`` (csv is always added).
+        project: wandb project.
+        wandb_mode: ``offline`` (default), ``online`` or ``disabled``; $WANDB_MODE wins.
+        log_interval_batches: collector batches between two metric rows.
+        episode_window: recent episodes averaged in the progress bar / ``train/recent_*``.
+        progress_bar: show a tqdm bar (frames/s, epsilon, recent success, stage).
+    """
+
+    backends: list[str] = field(default_factory=lambda: ["csv", "wandb"])
+    project: str = "panama"
+    wandb_mode: str = "offline"
+    log_interval_batches: int = 10
+    episode_window: int = 100
+    progress_bar: bool = True
+
+    def __post_init__(self) -> None:
+        unknown = set(self.backends) - set(BACKENDS)
+        if unknown:
+            raise ValueError(f"logger.backends: unknown {sorted(unknown)}; known {BACKENDS}")
+        if self.wandb_mode not in ("offline", "online", "disabled"):
+            raise ValueError("logger.wandb_mode must be offline, online or disabled")
+        if self.log_interval_batches < 1 or self.episode_window < 1:
+            raise ValueError("logger.log_interval_batches and episode_window must be >= 1")
+
+
+BACKENDS = ("csv", "wandb", "tensorboard")
+
+
+def git_revision(cwd: Path | None = None) -> str:
+    """``<sha>[-dirty]`` of the checkout holding the package, or ``unknown``."""
+    cwd = cwd or Path(__file__).resolve().parent
+    try:
+        sha = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return sha + ("-dirty" if dirty.strip() else "")
+
+
+class RunLogger:
+    """Fan-out of scalars to the selected TorchRL loggers, plus events and the progress bar."""
+
+    def __init__(
+        self, cfg: LoggerConfig, run_dir: Path, hparams: dict[str, Any], name: str = "panama"
+    ) -> None:
+        self.cfg, self.run_dir = cfg, run_dir
+        run_dir.mkdir(parents=True, exist_ok=True)
+        self.loggers: list[Logger] = []
+        for backend in dict.fromkeys(["csv", *cfg.backends]):  # ordered, csv first, no dupes
+            self.loggers.append(self._make(backend, name, hparams))
+        for logger in self.loggers:
+            logger.log_hparams(hparams)
+        self._events = (run_dir / "events.jsonl").open("a")
+        self._bar: Any = None
+        self._t0 = time.monotonic()
+
+    def _make(self, backend: str, name: str, hparams: dict[str, Any]) -> Logger:
+        kwargs: dict[str, Any] = {}
+        if backend == "wandb":
+            os.environ.setdefault("WANDB_MODE", self.cfg.wandb_mode)
+            os.environ.setdefault("WANDB_SILENT", "true")
+            kwargs["wandb_kwargs"] = {
+                "project": self.cfg.project,
+                "config": hparams,
+                "save_dir": str(self.run_dir),
+                "offline": os.environ["WANDB_MODE"] == "offline",
+            }
+        logger = get_logger(
+            backend, logger_name=str(self.run_dir), experiment_name=backend, **kwargs
+        )
+        assert logger is not None
+        return logger
+
+    def scalars(self, metrics: dict[str, float], step: int) -> None:
+        for logger in self.loggers:
+            logger.log_metrics(metrics, step=step)
+
+    def event(self, kind: str, step: int, **fields: Any) -> None:
+        """A curriculum/run event: one JSON line, one log line, and an ``event/<kind>`` scalar."""
+        record = {
+            "event": kind,
+            "agent_steps": step,
+            "wall_s": round(time.monotonic() - self._t0, 3),
+            **fields,
+        }
+        self._events.write(json.dumps(record) + "\n")
+        self._events.flush()
+        log.info("%s %s", kind, json.dumps(fields))
+
+    def progress(self, total: int | None, initial: int) -> None:
+        if self.cfg.progress_bar:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=total or None,
+                initial=initial,
+                unit="agent-step",
+                unit_scale=True,
+                dynamic_ncols=True,
+                smoothing=0.1,
+            )
+
+    def advance(self, agent_steps: int, **postfix: Any) -> None:
+        if self._bar is not None:
+            self._bar.update(agent_steps)
+            self._bar.set_postfix(postfix, refresh=False)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+        self._events.close()
+        for logger in self.loggers:
+            experiment = getattr(logger, "experiment", None)
+            finish = getattr(experiment, "finish", None)  # wandb runs must be finished
+            if callable(finish):
+                finish()

@@ -1,0 +1,403 @@
+"""The training run: components in TorchRL sota order, then the actor-learner loop per stage.
+
+Order (as in ``sota-implementations/dqn``): model -> loss -> target updater -> optimizer ->
+logger (once per run), then per curriculum stage: replay buffer -> collector -> loop. The loop
+body is :meth:`Trainer.train_iteration`; evaluation, graduation, logging and checkpoints happen
+around it in :meth:`Trainer._after_iteration`. Named timing blocks (``torchrl._utils.timeit``):
+``collect`` (waiting for the next batch), ``store``, ``learn``, ``sync``, ``eval``, ``checkpoint``.
+"""
+
+from __future__ import annotations
+
+import logging
+import random
+import time
+from collections import deque
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl._utils import timeit
+from torchrl.collectors import BaseCollector
+
+from panama.env import EnvConfig, make_env
+from panama.models import build_qnet, make_exploration, make_qvalue_policy
+from panama.training.buffer import make_replay_buffer, per_agent_transitions, update_priorities
+from panama.training.checkpoint import (
+    LAST,
+    load_checkpoint,
+    model_payload,
+    observation_shape,
+    rng_state,
+    save_atomic,
+    set_rng_state,
+)
+from panama.training.collector import (
+    close_collector,
+    finished_episodes,
+    make_collector,
+    push_weights,
+    worker_seeds,
+)
+from panama.training.config import TrainConfig, flat_hparams
+from panama.training.curriculum import greedy_evaluation, stage_env_config
+from panama.training.loss import learn_step, make_loss, make_optimizer, make_target_updater
+from panama.training.run_logger import RunLogger, git_revision
+from panama.training.schedules import LinearSchedule
+
+log = logging.getLogger("panama.training")
+
+
+@dataclass
+class TrainState:
+    """Counters of a run (all saved in checkpoints). Agent-steps = env-steps x agents."""
+
+    agent_steps: int = 0
+    env_steps: int = 0
+    updates: int = 0
+    batches: int = 0
+    episodes: int = 0
+    stage: int = 0
+    stage_agent_steps: int = 0
+    stage_updates: int = 0
+    last_eval_stage_agent_steps: int = 0
+    collector_generation: int = 0
+    update_carry: float = 0.0
+    wall_s: float = 0.0
+    graduations: list[dict[str, Any]] = field(default_factory=list)
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+class Trainer:
+    """One training run in ``run_dir`` (Hydra's output dir when started by ``panama.train``)."""
+
+    def __init__(self, cfg: TrainConfig, run_dir: Path | str, resolved_yaml: str = "") -> None:
+        self.cfg, self.run_dir = cfg, Path(run_dir)
+        timeit.erase()
+        random.seed(cfg.seed)
+        np.random.seed(cfg.seed)
+        torch.manual_seed(cfg.seed)
+        if cfg.threads:
+            torch.set_num_threads(cfg.threads)
+        self.device = resolve_device(cfg.device)
+        self.state = TrainState(stage=cfg.curriculum.start_stage)
+        self.obs = observation_shape(cfg.env)
+        a = cfg.algo
+        # model: the shared Q-network, its greedy policy and the epsilon-greedy actor
+        self.qnet = build_qnet(cfg.model, self.obs).to(self.device)
+        self.policy = make_qvalue_policy(self.qnet, cfg.model.num_actions)
+        self.actor, self.egreedy = make_exploration(
+            self.policy, a.eps_init, a.eps_end, a.eps_anneal_agent_steps, cfg.model.num_actions
+        )
+        self.eps_schedule = LinearSchedule(a.eps_init, a.eps_end, a.eps_anneal_agent_steps)
+        # loss, target updater, optimizer
+        self.loss = make_loss(self.policy, a)
+        self.target_updater = make_target_updater(self.loss, a)
+        self.optimizer = make_optimizer(self.loss.parameters(), cfg.optim)
+        # logger
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        (self.run_dir / "git_revision.txt").write_text(git_revision() + "\n")
+        if resolved_yaml:
+            (self.run_dir / "config.yaml").write_text(resolved_yaml)
+        self.logger = RunLogger(cfg.logger, self.run_dir, flat_hparams(cfg), cfg.name)
+        # per-stage pieces
+        self.rb: Any = None
+        self.beta: Any = None
+        self.collector: BaseCollector | None = None
+        self.env_cfg: EnvConfig = stage_env_config(cfg.env, cfg.curriculum.stages[self.state.stage])
+        self._beta_state: dict[str, Any] | None = None
+        self._recent: deque[float] = deque(maxlen=cfg.logger.episode_window)
+        self._episode_sums: dict[str, float] = {}
+        self._last_ckpt = (0, time.monotonic())
+        self._t_start = time.monotonic()
+        if cfg.resume:
+            self.restore(cfg.resume)
+
+    # ------------------------------------------------------------------------- the loop
+    def train_iteration(self, batch: TensorDictBase) -> dict[str, float]:
+        """Store one collector batch, learn from replay, refresh epsilon and the actors."""
+        with timeit("store"):
+            transitions = per_agent_transitions(batch)  # (B*T*N,) per-agent items
+            self.rb.extend(transitions)
+        s = self.state
+        s.batches += 1
+        s.env_steps += batch.numel()
+        s.agent_steps += transitions.shape[0]
+        s.stage_agent_steps += transitions.shape[0]
+        losses, grads = [], []
+        with timeit("learn"):
+            for _ in range(self._updates_due(transitions.shape[0])):
+                sample = self.rb.sample().to(self.device)
+                loss, grad = learn_step(
+                    sample,
+                    self.loss,
+                    self.optimizer,
+                    self.target_updater,
+                    self.cfg.optim.max_grad_norm,
+                )
+                update_priorities(self.rb, sample)  # p = (|delta| + eps) ** alpha
+                self.beta.step()
+                losses.append(loss)
+                grads.append(grad)
+        s.updates += len(losses)
+        s.stage_updates += len(losses)
+        self.egreedy.eps.fill_(self.eps_schedule(s.agent_steps))
+        with timeit("sync"):
+            if s.batches % self.cfg.collector.weight_sync_interval == 0:
+                push_weights(self.collector, self.actor)
+        out = {
+            "train/updates_in_batch": float(len(losses)),
+            "train/epsilon": self.epsilon,
+            "train/beta": float(self.rb.sampler.beta),
+        }
+        if losses:
+            out.update(
+                {"train/loss": float(np.mean(losses)), "train/grad_norm": float(np.mean(grads))}
+            )
+        return out
+
+    def _updates_due(self, new_transitions: int) -> int:
+        """Learning steps owed for ``new_transitions`` at ``algo.replay_ratio`` (after warm-up)."""
+        if len(self.rb) < self.cfg.algo.warmup_transitions:
+            return 0
+        self.state.update_carry += (
+            new_transitions * self.cfg.algo.replay_ratio / self.cfg.algo.batch_size
+        )
+        due = int(self.state.update_carry)
+        self.state.update_carry -= due
+        return due
+
+    @property
+    def epsilon(self) -> float:
+        return float(self.egreedy.eps)
+
+    # ------------------------------------------------------------------------ the stages
+    def run(self) -> TrainState:
+        """Train stage after stage until the stop stage graduates or a budget runs out."""
+        cur = self.cfg.curriculum
+        self.logger.progress(self.cfg.total_agent_steps, self.state.agent_steps)
+        try:
+            while True:
+                k = self.state.stage
+                graduated = any(g["stage"] == k for g in self.state.graduations)
+                outcome = "graduated" if graduated else self._run_stage(k)
+                advance = outcome == "graduated" or (outcome == "budget" and cur.advance_on_budget)
+                if not advance or k >= cur.last_stage:
+                    self.logger.event("run_end", self.state.agent_steps, reason=outcome, stage=k)
+                    break
+                self._next_stage()
+        except KeyboardInterrupt:
+            self.logger.event("interrupted", self.state.agent_steps, stage=self.state.stage)
+        finally:
+            close_collector(self.collector)
+            self.collector = None
+            self.save()
+            self.logger.close()
+        return self.state
+
+    def _next_stage(self) -> None:
+        s = self.state
+        s.stage += 1
+        s.stage_agent_steps = s.stage_updates = s.last_eval_stage_agent_steps = 0
+        s.update_carry = 0.0
+        self._recent.clear()
+        self.env_cfg = stage_env_config(self.cfg.env, self.cfg.curriculum.stages[s.stage])
+
+    def _run_stage(self, k: int) -> str:
+        cfg, s = self.cfg, self.state
+        stage = cfg.curriculum.stages[k]
+        self.env_cfg = stage_env_config(cfg.env, stage)
+        kind = "stage_resume" if s.stage_agent_steps else "stage_start"
+        self.logger.event(
+            kind,
+            s.agent_steps,
+            stage=k,
+            name=stage.name,
+            map=stage.map,
+            num_agents=stage.num_agents,
+            max_steps=stage.max_steps,
+        )
+        self.logger.scalars({"curriculum/stage": float(k)}, step=s.agent_steps)
+        if self._budget_left() is not None:
+            return self._budget_left()
+        # replay buffer: new and empty for each stage; beta restarts with it
+        self.rb, self.beta = make_replay_buffer(
+            cfg.buffer, cfg.algo.batch_size, self.obs, self.run_dir / "replay"
+        )
+        if self._beta_state is not None:  # resumed mid-stage: continue the beta schedule
+            self.beta.load_state_dict(self._beta_state)
+            self.rb.sampler.beta = float(self.beta._step())
+            self._beta_state = None
+        eval_env = make_env(
+            self.env_cfg,
+            batch_size=[cfg.curriculum.eval_episodes],
+            seed=cfg.curriculum.eval_seed + k,
+        )
+        # collector: workers get a copy of the actor; fresh env seeds per (stage, generation)
+        s.collector_generation += 1
+        seeds = worker_seeds(cfg.seed, k, s.collector_generation, cfg.collector.num_workers)
+        self.collector = make_collector(cfg.collector, self.env_cfg, self.actor, seeds)
+        try:
+            batches = iter(self.collector)
+            while True:
+                with timeit("collect"):
+                    batch = next(batches)
+                metrics = self.train_iteration(batch)
+                outcome = self._after_iteration(batch, metrics, eval_env, k)
+                if outcome:
+                    return outcome
+        finally:
+            close_collector(self.collector)
+            self.collector = None
+
+    def _budget_left(self) -> str | None:
+        """``budget`` / ``total`` when the stage's / run's agent-step budget is spent."""
+        cur, s = self.cfg.curriculum, self.state
+        if cur.max_stage_agent_steps and s.stage_agent_steps >= cur.max_stage_agent_steps:
+            return "budget"
+        if self.cfg.total_agent_steps and s.agent_steps >= self.cfg.total_agent_steps:
+            return "total"
+        return None
+
+    def _after_iteration(
+        self, batch: TensorDictBase, metrics: dict[str, float], eval_env: Any, k: int
+    ) -> str | None:
+        cfg, s = self.cfg, self.state
+        episodes = finished_episodes(batch)
+        s.episodes += episodes.shape[0]
+        self._recent.extend(episodes.get("success").tolist())
+        for key, value in episodes.items():
+            self._episode_sums[key] = self._episode_sums.get(key, 0.0) + float(value.sum())
+        self._episode_sums["count"] = self._episode_sums.get("count", 0.0) + episodes.shape[0]
+        recent = float(np.mean(self._recent)) if self._recent else 0.0
+        self.logger.advance(
+            batch.numel() * self.env_cfg.num_agents,
+            eps=f"{self.epsilon:.3f}",
+            succ=f"{recent:.2f}",
+            stage=k,
+            upd=s.updates,
+        )
+        if s.batches % cfg.logger.log_interval_batches == 0:
+            self._log_train(metrics, recent)
+        if (
+            s.stage_agent_steps - s.last_eval_stage_agent_steps
+            >= cfg.curriculum.eval_interval_agent_steps
+        ):
+            s.last_eval_stage_agent_steps = s.stage_agent_steps
+            with timeit("eval"):
+                result = greedy_evaluation(
+                    self.policy, eval_env, cfg.curriculum.eval_seed + k, self.device
+                )
+            self.logger.scalars(
+                {f"eval/{n}": v for n, v in result.items()} | {"eval/stage": float(k)},
+                step=s.agent_steps,
+            )
+            log.info("eval stage %d at %d agent-steps: %s", k, s.agent_steps, result)
+            if result["success"] >= cfg.curriculum.threshold:
+                self._graduate(k, result["success"])
+                return "graduated"
+        if self._checkpoint_due():
+            self.save()
+        return self._budget_left()
+
+    def _log_train(self, metrics: dict[str, float], recent: float) -> None:
+        s, sums = self.state, self._episode_sums
+        count = sums.pop("count", 0.0)
+        episode = {f"episode/{k}": v / count for k, v in sums.items()} if count else {}
+        self._episode_sums = {}
+        wall = time.monotonic() - self._t_start
+        times = timeit.todict(percall=False, prefix="time")
+        self.logger.scalars(
+            metrics
+            | episode
+            | times
+            | {
+                "train/recent_success": recent,
+                "train/agent_steps": float(s.agent_steps),
+                "train/updates": float(s.updates),
+                "train/episodes": float(s.episodes),
+                "train/stage": float(s.stage),
+                "train/wall_s": wall,
+            },
+            step=s.agent_steps,
+        )
+
+    def _graduate(self, k: int, success: float) -> None:
+        s = self.state
+        record = {
+            "stage": k,
+            "name": self.cfg.curriculum.stages[k].name,
+            "success": success,
+            "agent_steps": s.agent_steps,
+            "stage_agent_steps": s.stage_agent_steps,
+            "updates": s.updates,
+            "wall_s": round(self._wall(), 1),
+        }
+        s.graduations.append(record)
+        self.logger.event("graduated", s.agent_steps, **record)
+        self.save(self.run_dir / f"stage{k}.pt")
+
+    def _wall(self) -> float:
+        return self.state.wall_s + time.monotonic() - self._t_start
+
+    # ----------------------------------------------------------------------- checkpoints
+    def _checkpoint_due(self) -> bool:
+        c = self.cfg.checkpoint
+        steps, t = self._last_ckpt
+        by_steps = (
+            c.interval_agent_steps and self.state.agent_steps - steps >= c.interval_agent_steps
+        )
+        by_time = c.interval_minutes and time.monotonic() - t >= 60.0 * c.interval_minutes
+        return bool(by_steps or by_time)
+
+    def state_dict(self) -> dict[str, Any]:
+        state = asdict(self.state) | {"wall_s": self._wall()}
+        return model_payload(self.cfg.model, self.env_cfg) | {
+            "model": self.qnet.state_dict(),
+            "loss": self.loss.state_dict(),  # online + target network, gamma
+            "optimizer": self.optimizer.state_dict(),
+            "actor": self.actor.state_dict(),  # eps (and eps_init / eps_end) buffers
+            "beta_scheduler": None if self.beta is None else self.beta.state_dict(),
+            "state": state,
+            "rng": rng_state(),
+            "config": asdict(self.cfg),
+        }
+
+    def save(self, path: Path | None = None) -> Path:
+        with timeit("checkpoint"):
+            out = save_atomic(self.state_dict(), path or self.run_dir / LAST)
+        self._last_ckpt = (self.state.agent_steps, time.monotonic())
+        return out
+
+    def restore(self, path: str | Path) -> None:
+        """Continue from a checkpoint: weights, optimizer, schedules, counters, stage, RNG."""
+        payload = load_checkpoint(path)
+        self.loss.load_state_dict(payload["loss"])
+        self.qnet.load_state_dict(payload["model"])
+        self.optimizer.load_state_dict(payload["optimizer"])
+        self.actor.load_state_dict(payload["actor"])
+        self.state = TrainState(**payload["state"])
+        self._beta_state = payload["beta_scheduler"] if self.state.stage_agent_steps else None
+        set_rng_state(payload["rng"])
+        self.env_cfg = stage_env_config(self.cfg.env, self.cfg.curriculum.stages[self.state.stage])
+        self._last_ckpt = (self.state.agent_steps, time.monotonic())
+        self.logger.event(
+            "resumed",
+            self.state.agent_steps,
+            source=str(path),
+            stage=self.state.stage,
+            updates=self.state.updates,
+        )
+
+
+def train(cfg: TrainConfig, run_dir: Path | str, resolved_yaml: str = "") -> TrainState:
+    """Build a :class:`Trainer` in ``run_dir`` and run it to the end."""
+    return Trainer(cfg, run_dir, resolved_yaml).run()
