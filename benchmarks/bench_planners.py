@@ -24,7 +24,7 @@ from panama.evaluation.lacam import plan_lacam
 from panama.evaluation.lacam import warmup as warm_lacam
 from panama.evaluation.pibt import plan_pibt
 from panama.evaluation.pibt import warmup as warm_pibt
-from panama.maps import load_map, load_scenario
+from panama.maps import MapFormatError, Scenario, load_map, load_scenario, parse_scenario_text
 
 MOVINGAI = Path(
     os.environ.get(
@@ -43,16 +43,32 @@ HEADER = (
 )
 
 
-def run_instance(label: str, n: int, time_limit: float, pibt_steps: int) -> list[str]:
-    scen = load_scenario(MOVINGAI / "scen" / SCENARIOS[label]).first(n)
+PLANNERS = ("pibt", "pibt+swap", "lacam*")
+
+
+def read_scenario(path: Path) -> Scenario:
+    """load_scenario, tolerating the repeated 'version 1' header of shared even-3..25 files."""
+    try:
+        return load_scenario(path)
+    except MapFormatError:
+        lines = path.read_text().splitlines()
+        body = [ln for ln in lines[1:] if not ln.lower().startswith("version")]
+        return parse_scenario_text("\n".join([lines[0], *body]), source=path)
+
+
+def run_instance(
+    label: str, n: int, time_limit: float, pibt_steps: int, planners: list[str]
+) -> list[str]:
+    scen = read_scenario(MOVINGAI / "scen" / SCENARIOS[label]).first(n)
     grid = load_map(MOVINGAI / "maps" / scen.map_name)
     starts, goals = scen.starts, scen.goals
     bound = plan_independent(grid, starts, goals).info
     lb = f"{bound['lower_bound_makespan']} / {bound['lower_bound_soc']}"
     rows = []
-    for name in ("pibt", "lacam*"):
-        if name == "pibt":
-            res = plan_pibt(grid, starts, goals, seed=0, max_steps=pibt_steps, time_limit_s=60.0)
+    for name in planners:
+        if name.startswith("pibt"):
+            swap = name == "pibt+swap"
+            res = plan_pibt(grid, starts, goals, seed=0, max_steps=pibt_steps, swap=swap)
         else:
             res = plan_lacam(grid, starts, goals, seed=0, time_limit_s=time_limit)
         ok = res.solved and validate_solution(grid, starts, goals, res.paths).ok
@@ -81,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ns", type=int, nargs="+", default=[8, 16, 32, 64, 128, 256])
     parser.add_argument("--maps", nargs="+", default=list(SCENARIOS), choices=list(SCENARIOS))
     parser.add_argument("--pibt-steps", type=int, default=2000, help="PIBT max_steps")
+    parser.add_argument("--planners", nargs="+", default=["pibt", "lacam*"], choices=PLANNERS)
     args = parser.parse_args(argv)
     if not (MOVINGAI / "maps").is_dir():
         print(f"MovingAI files not found at {MOVINGAI}", file=sys.stderr)
@@ -92,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     print("|" + "---|" * (HEADER.count("|") - 1))
     for label in args.maps:
         for n in args.ns:
-            for row in run_instance(label, n, args.time_limit, args.pibt_steps):
+            for row in run_instance(label, n, args.time_limit, args.pibt_steps, args.planners):
                 print(row, flush=True)
     return 0
 

@@ -54,7 +54,7 @@ def prepare(
     goals: np.ndarray,
     sinr: np.ndarray | None = None,
 ) -> Problem:
-    """Validate an instance and build the flat arrays; ``sinr`` (H, W) enables the SINR tie-break."""
+    """Validate an instance and flatten it; ``sinr`` (H, W) enables the SINR tie-break."""
     blocked = as_blocked(grid)
     h, w = blocked.shape
     starts = np.asarray(starts, dtype=np.int64).reshape(-1, 2)

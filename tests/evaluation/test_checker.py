@@ -1,4 +1,4 @@
-"""The solution checker on hand-made plans: each rule broken once, by a known agent at a known time."""
+"""The checker on hand-made plans: each rule broken once, by a known agent at a known time."""
 
 import numpy as np
 import pytest
