@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def wrap180(angle_deg: np.ndarray) -> np.ndarray:
+def wrap180(angle_deg: np.ndarray | float) -> np.ndarray:
     """Wrap angles to [-180, 180)."""
     return (np.asarray(angle_deg, dtype=np.float64) + 180.0) % 360.0 - 180.0
 

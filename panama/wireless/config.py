@@ -34,11 +34,12 @@ def _check_finite(
     where = f"{owner}.{name}"
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{where} must be a number, got {value!r}")
-    if math.isnan(value) or (math.isinf(value) and not allow_inf):
+    v = float(value)
+    if math.isnan(v) or (math.isinf(v) and not allow_inf):
         raise ValueError(f"{where} must be a finite number, got {value!r}")
-    if positive and not value > 0:
+    if positive and not v > 0:
         raise ValueError(f"{where} must be > 0, got {value!r}")
-    if nonneg and not value >= 0:
+    if nonneg and not v >= 0:
         raise ValueError(f"{where} must be >= 0, got {value!r}")
 
 

@@ -48,11 +48,11 @@ class WirelessNetwork:
     def _tensors(self, device: torch.device) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         cached = self._device_cache.get(device)
         if cached is None:
-            cached = tuple(
+            sinr, rate, black = (
                 torch.from_numpy(self._flat[k].copy()).to(device)
                 for k in ("sinr_db", "rate_bps", "blackout")
             )
-            self._device_cache[device] = cached
+            cached = self._device_cache[device] = (sinr, rate, black)
         return cached
 
     def measure(self, pos: torch.Tensor) -> LinkReport:

@@ -43,14 +43,18 @@ def _two_slope_los(
 
 
 # --- TR 38.901 Table 7.4.1-1 ---------------------------------------------------------------------
-def _pl_38901_umi(d2d, h_bs, h_ut, fc_hz, los, **_):
+def _pl_38901_umi(
+    d2d: np.ndarray, h_bs: float, h_ut: float, fc_hz: float, los: np.ndarray, **_: float
+) -> np.ndarray:
     pl_los = _two_slope_los(d2d, h_bs, h_ut, fc_hz, 32.4, 21.0, 9.5)
     fc = fc_hz / 1e9
     nlos = 22.4 + 35.3 * _log(_d3d(d2d, h_bs, h_ut)) + 21.3 * np.log10(fc) - 0.3 * (h_ut - 1.5)
     return np.where(los, pl_los, np.maximum(pl_los, nlos))
 
 
-def _pl_38901_uma(d2d, h_bs, h_ut, fc_hz, los, **_):
+def _pl_38901_uma(
+    d2d: np.ndarray, h_bs: float, h_ut: float, fc_hz: float, los: np.ndarray, **_: float
+) -> np.ndarray:
     pl_los = _two_slope_los(d2d, h_bs, h_ut, fc_hz, 28.0, 22.0, 9.0)
     fc = fc_hz / 1e9
     nlos = 13.54 + 39.08 * _log(_d3d(d2d, h_bs, h_ut)) + 20.0 * np.log10(fc) - 0.6 * (h_ut - 1.5)
@@ -58,14 +62,18 @@ def _pl_38901_uma(d2d, h_bs, h_ut, fc_hz, los, **_):
 
 
 # --- TR 36.873 Table 7.2-1 -----------------------------------------------------------------------
-def _pl_36873_umi(d2d, h_bs, h_ut, fc_hz, los, **_):
+def _pl_36873_umi(
+    d2d: np.ndarray, h_bs: float, h_ut: float, fc_hz: float, los: np.ndarray, **_: float
+) -> np.ndarray:
     pl_los = _two_slope_los(d2d, h_bs, h_ut, fc_hz, 28.0, 22.0, 9.0)
     fc = fc_hz / 1e9
     nlos = 36.7 * _log(_d3d(d2d, h_bs, h_ut)) + 22.7 + 26.0 * np.log10(fc) - 0.3 * (h_ut - 1.5)
     return np.where(los, pl_los, np.maximum(pl_los, nlos))
 
 
-def _m2135_nlos(d3d, h_bs, h_ut, fc, h, w, hut_term):
+def _m2135_nlos(
+    d3d: np.ndarray, h_bs: float, fc: float, h: float, w: float, hut_term: float
+) -> np.ndarray:
     return (
         161.04
         - 7.1 * np.log10(w)
@@ -77,24 +85,42 @@ def _m2135_nlos(d3d, h_bs, h_ut, fc, h, w, hut_term):
     )
 
 
-def _pl_36873_uma(d2d, h_bs, h_ut, fc_hz, los, building_h_m=20.0, street_w_m=20.0, **_):
+def _pl_36873_uma(
+    d2d: np.ndarray,
+    h_bs: float,
+    h_ut: float,
+    fc_hz: float,
+    los: np.ndarray,
+    building_h_m: float = 20.0,
+    street_w_m: float = 20.0,
+    **_: float,
+) -> np.ndarray:
     pl_los = _two_slope_los(d2d, h_bs, h_ut, fc_hz, 28.0, 22.0, 9.0)
     # 36.873 fixes the M.2135 hUT term at hUT = 1.5 m and adds -0.6 (hUT - 1.5) instead.
     const = 3.2 * np.log10(17.625) ** 2 - 4.97
     nlos = _m2135_nlos(
-        _d3d(d2d, h_bs, h_ut), h_bs, h_ut, fc_hz / 1e9, building_h_m, street_w_m, const
+        _d3d(d2d, h_bs, h_ut), h_bs, fc_hz / 1e9, building_h_m, street_w_m, const
     ) - 0.6 * (h_ut - 1.5)
     return np.where(los, pl_los, np.maximum(pl_los, nlos))
 
 
 # --- ITU-R M.2135 SMa (dnet.md §10.2, the scenario the paper's macro numbers match) --------------
-def _pl_m2135_sma(d2d, h_bs, h_ut, fc_hz, los, building_h_m=10.0, street_w_m=20.0, **_):
+def _pl_m2135_sma(
+    d2d: np.ndarray,
+    h_bs: float,
+    h_ut: float,
+    fc_hz: float,
+    los: np.ndarray,
+    building_h_m: float = 10.0,
+    street_w_m: float = 20.0,
+    **_: float,
+) -> np.ndarray:
     fc = fc_hz / 1e9
     h = building_h_m
     d3d = _d3d(d2d, h_bs, h_ut)
     d_bp = 2.0 * np.pi * h_bs * h_ut * fc_hz / C_LIGHT
 
-    def pl1(d):
+    def pl1(d: np.ndarray | float) -> np.ndarray:
         return (
             20.0 * np.log10(40.0 * np.pi * d * fc / 3.0)
             + min(0.03 * h**1.72, 10.0) * np.log10(d)
@@ -106,21 +132,23 @@ def _pl_m2135_sma(d2d, h_bs, h_ut, fc_hz, los, building_h_m=10.0, street_w_m=20.
         d3d <= d_bp, pl1(d3d), pl1(d_bp) + 40.0 * np.log10(np.maximum(d3d, d_bp) / d_bp)
     )
     hut_term = 3.2 * np.log10(11.75 * h_ut) ** 2 - 4.97
-    nlos = _m2135_nlos(d3d, h_bs, h_ut, fc, h, street_w_m, hut_term)
+    nlos = _m2135_nlos(d3d, h_bs, fc, h, street_w_m, hut_term)
     return np.where(los, pl_los, nlos)
 
 
 # --- TR 38.901 InF (§6.2) and InH-Office (§6.3); these use d3D only ---------------------------
-def _inf_los(d3d, fc):
+def _inf_los(d3d: np.ndarray, fc: float) -> np.ndarray:
     return 31.84 + 21.50 * _log(d3d) + 19.00 * np.log10(fc)
 
 
-def _inf_sl(d3d, fc):
+def _inf_sl(d3d: np.ndarray, fc: float) -> np.ndarray:
     return 33.0 + 25.5 * _log(d3d) + 20.0 * np.log10(fc)
 
 
-def _make_inf(kind: str):
-    def pl(d2d, h_bs, h_ut, fc_hz, los, **_):
+def _make_inf(kind: str) -> Callable[..., np.ndarray]:
+    def pl(
+        d2d: np.ndarray, h_bs: float, h_ut: float, fc_hz: float, los: np.ndarray, **_: float
+    ) -> np.ndarray:
         fc = fc_hz / 1e9
         d3d = _d3d(d2d, h_bs, h_ut)
         p_los = _inf_los(d3d, fc)
@@ -138,7 +166,9 @@ def _make_inf(kind: str):
     return pl
 
 
-def _pl_38901_inh(d2d, h_bs, h_ut, fc_hz, los, **_):
+def _pl_38901_inh(
+    d2d: np.ndarray, h_bs: float, h_ut: float, fc_hz: float, los: np.ndarray, **_: float
+) -> np.ndarray:
     fc = fc_hz / 1e9
     d3d = _d3d(d2d, h_bs, h_ut)
     p_los = 32.4 + 17.3 * _log(d3d) + 20.0 * np.log10(fc)
@@ -147,13 +177,13 @@ def _pl_38901_inh(d2d, h_bs, h_ut, fc_hz, los, **_):
 
 
 # --- LoS probability (38.901 Table 7.4.2-1, 36.873 Table 7.2-2, M.2135) -----------------------
-def _plos_umi(d2d, h_bs, h_ut, **_):
+def _plos_umi(d2d: np.ndarray, h_bs: float, h_ut: float, **_: float) -> np.ndarray:
     d = np.maximum(d2d, 1e-9)
     p = 18.0 / d + np.exp(-d / 36.0) * (1.0 - 18.0 / d)
     return np.where(d2d <= 18.0, 1.0, p)
 
 
-def _plos_uma(d2d, h_bs, h_ut, **_):
+def _plos_uma(d2d: np.ndarray, h_bs: float, h_ut: float, **_: float) -> np.ndarray:
     d = np.maximum(d2d, 1e-9)
     c = 0.0 if h_ut <= 13.0 else ((h_ut - 13.0) / 10.0) ** 1.5
     p = (18.0 / d + np.exp(-d / 63.0) * (1.0 - 18.0 / d)) * (
@@ -162,12 +192,20 @@ def _plos_uma(d2d, h_bs, h_ut, **_):
     return np.where(d2d <= 18.0, 1.0, p)
 
 
-def _plos_sma(d2d, h_bs, h_ut, **_):
+def _plos_sma(d2d: np.ndarray, h_bs: float, h_ut: float, **_: float) -> np.ndarray:
     return np.where(d2d <= 10.0, 1.0, np.exp(-(d2d - 10.0) / 200.0))
 
 
-def _make_plos_inf(high_bs: bool):
-    def plos(d2d, h_bs, h_ut, d_clutter_m=None, clutter_density=None, clutter_height_m=None, **_):
+def _make_plos_inf(high_bs: bool) -> Callable[..., np.ndarray]:
+    def plos(
+        d2d: np.ndarray,
+        h_bs: float,
+        h_ut: float,
+        d_clutter_m: float = 10.0,
+        clutter_density: float = 0.2,
+        clutter_height_m: float = 2.0,
+        **_: float,
+    ) -> np.ndarray:
         k = -d_clutter_m / np.log(1.0 - clutter_density)
         if high_bs:
             k = k * (h_bs - h_ut) / (clutter_height_m - h_ut)
@@ -176,7 +214,7 @@ def _make_plos_inf(high_bs: bool):
     return plos
 
 
-def _plos_inh(d2d, h_bs, h_ut, **_):
+def _plos_inh(d2d: np.ndarray, h_bs: float, h_ut: float, **_: float) -> np.ndarray:
     d = np.asarray(d2d, dtype=np.float64)
     mid = np.exp(-(d - 5.0) / 70.0)
     far = 0.54 * np.exp(-(d - 49.0) / 211.7)

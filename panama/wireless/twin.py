@@ -37,7 +37,7 @@ def _as_blocked(grid: object) -> tuple[np.ndarray, str, str | None]:
         return (
             np.asarray(blocked, dtype=bool),
             str(getattr(grid, "name", "grid")),
-            grid.content_hash,
+            getattr(grid, "content_hash", None),
         )
     arr = np.asarray(grid, dtype=bool)
     if arr.ndim != 2 or 0 in arr.shape:
@@ -72,7 +72,7 @@ def warn_validity(cfg: WirelessConfig) -> None:
 
 def _norm_cdf(x: np.ndarray) -> np.ndarray:
     erf = np.frompyfunc(math.erf, 1, 1)
-    return 0.5 * (1.0 + erf(x / math.sqrt(2.0)).astype(np.float64))
+    return 0.5 * (1.0 + np.asarray(erf(x / math.sqrt(2.0)), dtype=np.float64))
 
 
 class NetworkTwin:
