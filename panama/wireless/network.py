@@ -32,6 +32,12 @@ class WirelessNetwork:
         }
         self._device_cache: dict[torch.device, tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = {}
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickle without the per-device tensors (they may live on a GPU); rebuilt lazily."""
+        state = dict(self.__dict__)
+        state["_device_cache"] = {}
+        return state
+
     @property
     def shape(self) -> tuple[int, int]:
         return self._shape

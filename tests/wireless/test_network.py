@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 import torch
@@ -56,6 +58,16 @@ def test_measure_on_cuda(small_grid, small_cfg) -> None:
     assert rep.sinr_db.device.type == "cuda" and rep.blackout.device.type == "cuda"
     cpu = net.measure(pos.cpu())
     torch.testing.assert_close(rep.sinr_db.cpu(), cpu.sinr_db)
+
+
+def test_pickle_roundtrip(small_grid, small_cfg) -> None:
+    net = build_network(small_grid, small_cfg, seed=0)
+    pos = torch.as_tensor(np.argwhere(~small_grid)[:6])
+    before = net.measure(pos)
+    clone = pickle.loads(pickle.dumps(net))
+    assert clone._device_cache == {}
+    torch.testing.assert_close(clone.measure(pos).sinr_db, before.sinr_db)
+    np.testing.assert_array_equal(clone.exposed_map(), net.exposed_map())
 
 
 def test_report_paths(small_grid, small_cfg) -> None:
