@@ -30,10 +30,9 @@ def random_map(height: int, width: int, density_pct: float, seed: int = 0) -> Gr
     rng = np.random.default_rng(seed)
     n_cells = height * width
     n_obst = round(density_pct / 100.0 * n_cells)
-    blocked = np.zeros(n_cells, dtype=bool)
-    blocked[rng.choice(n_cells, size=n_obst, replace=False)] = True
-    blocked = blocked.reshape(height, width)
-    keep = largest_component(blocked)
+    flat = np.zeros(n_cells, dtype=bool)
+    flat[rng.choice(n_cells, size=n_obst, replace=False)] = True
+    keep = largest_component(flat.reshape(height, width))
     return GridMap(~keep, name=f"random-{height}-{width}-{density_pct:g}-s{seed}")
 
 
