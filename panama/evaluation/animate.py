@@ -101,8 +101,8 @@ def animate_run(
         row, sol = run.rows[i], run.solutions[i]
         if sol.paths.ndim != 3 or sol.paths.shape[0] < 2:
             continue
-        net = "net" if row.network else "nonet"
-        stem = _slug(f"{row.policy}_{net}_{row.scenario}_n{row.agents}")
+        net = "net-on" if row.network else "net-off"
+        stem = _slug(f"{row.policy}__{net}__{row.scenario}_n{row.agents}")
         verdict = "solved" if row.solved else ("INVALID" if not row.valid else "unsolved")
         title = (
             f"{row.policy} (network {'on' if row.network else 'off'}) · {row.scenario} · "

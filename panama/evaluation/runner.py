@@ -85,10 +85,10 @@ def build_instances(cfg: EvalConfig) -> list[Instance]:
 
 
 def _batches(instances: Sequence[Instance], size: int) -> Iterator[tuple[Instance, ...]]:
-    """Same-map, same-N groups of at most ``size`` instances (one env per batch)."""
-    groups: dict[tuple[str, int, int], list[Instance]] = {}
+    """Same-map (by content), same-N groups of at most ``size`` instances (one env per batch)."""
+    groups: dict[tuple[str, int], list[Instance]] = {}
     for inst in instances:
-        groups.setdefault((inst.map_source, inst.map_seed, inst.num_agents), []).append(inst)
+        groups.setdefault((inst.grid().content_hash, inst.num_agents), []).append(inst)
     for group in groups.values():
         for k in range(0, len(group), size):
             yield tuple(group[k : k + size])

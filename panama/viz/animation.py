@@ -48,7 +48,7 @@ def render_gif(
     title: str = "",
     max_frames: int = 200,
     frame_ms: int = 200,
-    dpi: int = 80,
+    dpi: int = 90,
 ) -> Path:
     """Write an episode animation.
 
@@ -74,7 +74,7 @@ def render_gif(
     draw_sinr(ax, blocked, sinr_db, alpha=0.55)
     colors = agent_colors(n)
     cell = cell_points(blocked.shape)
-    size = max(6.0, (0.85 * cell) ** 2)  # marker area (pt^2) that fills most of a cell
+    size = max(30.0, (0.9 * cell) ** 2)  # marker area (pt^2): most of a cell, visible on big maps
     ax.scatter(
         goals[:, 1],
         goals[:, 0],
@@ -85,6 +85,8 @@ def render_gif(
         linewidths=0.5,
         zorder=2,
     )
+    # On small cells a black under-stroke would swamp the colour; use it only on larger cells.
+    effects = [outline(0.3 * cell)] if cell >= 8 else []
     lines = [
         ax.plot(
             [],
@@ -93,20 +95,20 @@ def render_gif(
             color=colors[i],
             lw=max(1.0, 0.18 * cell),
             alpha=0.95,
-            path_effects=[outline(max(2.0, 0.3 * cell))],
+            path_effects=effects,
             zorder=2.5,
             animated=True,
         )[0]
         for i in range(n)
     ]
-    dots = ax.scatter([], [], s=size * 0.12, c="k", zorder=2.6, animated=True)
+    dots = ax.scatter([], [], s=max(1.0, size * 0.08), c="k", zorder=2.6, animated=True)
     agents = ax.scatter(
         paths[0, :, 1],
         paths[0, :, 0],
         s=size,
         c=colors,
         edgecolors="k",
-        linewidths=0.9,
+        linewidths=0.8,
         zorder=3,
         animated=True,
     )

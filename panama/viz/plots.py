@@ -61,6 +61,14 @@ def _style(network: bool, both: bool, bound: bool) -> dict[str, Any]:
     return {"linestyle": "--" if both and not network else "-"}
 
 
+def _policy_colors(rows: Sequence[Any]) -> dict[str, Any]:
+    """One colour per policy, the same in every plot of a run."""
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10"]
+    return {p: cmap(k % 10) for k, p in enumerate(sorted({r.policy for r in rows}))}
+
+
 def _n_axis(ax: Any, ns: Sequence[int]) -> None:
     from matplotlib.ticker import FixedLocator, NullLocator, ScalarFormatter
 
@@ -98,6 +106,7 @@ def plot_vs_n(
     """Lines of ``value`` vs N; ``panels`` = [(attribute, y label, over solved only)]."""
     maps = sorted({r.map for r in rows})
     both = len({bool(r.network) for r in rows}) > 1
+    color = _policy_colors(rows)
     fig, axes = _panels(maps, len(panels))
     for col, map_name in enumerate(maps):
         series = _series([r for r in rows if r.map == map_name])
@@ -107,7 +116,15 @@ def plot_vs_n(
                 ns, ys = _by_n(group, value, solved_only, bounds)
                 bound = policy in bounds and value != "solved"
                 label = _label(policy, net, both) + (" (lower bound)" if bound else "")
-                ax.plot(ns, ys, marker="o", ms=4, label=label, **_style(net, both, bound))
+                ax.plot(
+                    ns,
+                    ys,
+                    marker="o" if net or not both else "s",
+                    ms=4,
+                    label=label,
+                    color=color[policy],
+                    **_style(net, both, bound),
+                )
             _n_axis(ax, {r.agents for r in rows})
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
@@ -123,9 +140,7 @@ def plot_sinr_tradeoff(rows: Sequence[Any], file: Path) -> Path:
     maps = sorted({r.map for r in rows})
     fig, axes = _panels(maps, 2)
     policies = sorted({r.policy for r in rows})
-    from matplotlib import colormaps
-
-    cmap = colormaps["tab10"]
+    colors = _policy_colors(rows)
     for col, map_name in enumerate(maps):
         group = [r for r in rows if r.map == map_name and r.solved]
         for row_i, (value, ylabel) in enumerate(
@@ -135,7 +150,7 @@ def plot_sinr_tradeoff(rows: Sequence[Any], file: Path) -> Path:
             )
         ):
             ax = axes[row_i, col]
-            for k, policy in enumerate(policies):
+            for policy in policies:
                 for net in (False, True):
                     pts = [
                         (r.makespan, getattr(r, value))
@@ -145,7 +160,7 @@ def plot_sinr_tradeoff(rows: Sequence[Any], file: Path) -> Path:
                     if not pts:
                         continue
                     x, y = np.array(pts, dtype=float).T
-                    color = cmap(k % 10)
+                    color = colors[policy]
                     ax.scatter(
                         x,
                         y,

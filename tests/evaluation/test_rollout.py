@@ -1,0 +1,105 @@
+"""Env-based policies: batched rollouts in PanamaEnv record checked paths (T+1, N, 2)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from panama.env import EnvConfig, keys
+from panama.evaluation import rollout as rollout_mod
+from panama.evaluation.config import EvalConfig
+from panama.evaluation.instances import Instance
+from panama.evaluation.policies import Settings, resolve_policy
+from panama.evaluation.rollout import RandomPolicy, make_env, rollout, run_env_policy
+from panama.evaluation.runner import outcome_to_row, run_evaluation
+
+SETTINGS = Settings(max_steps=12, time_limit_s=1.0, seed=0, network=False)
+
+
+class FollowPlan:
+    """Scripted 'learned' policy: step to the first planned cell of the vector observation."""
+
+    def __init__(self, side: int) -> None:
+        self.side = side
+
+    def __call__(self, td):
+        off = torch.round(td.get(keys.VECTOR)[..., 3:5] * self.side).long()  # (*B, N, 2)
+        act = torch.zeros(off.shape[:-1], dtype=torch.int64)
+        act[off[..., 0] == -1], act[off[..., 0] == 1] = 1, 2
+        act[off[..., 1] == -1], act[off[..., 1] == 1] = 3, 4
+        td.set(keys.ACTION, act)
+        return td
+
+
+def _inst(name: str, starts, goals) -> Instance:
+    return Instance("empty-8-8", "empty-8-8", 0, name, np.array(starts), np.array(goals))
+
+
+A = _inst("a", [[0, 0], [7, 7]], [[0, 5], [7, 3]])  # shortest distances 5 and 4
+B = _inst("b", [[1, 0], [6, 7]], [[1, 2], [6, 6]])  # 2 and 1
+HOME = _inst("home", [[2, 2], [5, 5]], [[2, 2], [5, 5]])  # everyone starts on its goal
+
+
+def test_batched_rollout_cuts_each_row_at_its_termination():
+    env = make_env(EnvConfig(), [A, B, HOME], SETTINGS)
+    paths, wall = rollout(env, FollowPlan(8), [A, B, HOME], seed=0)
+    assert [p.shape for p in paths] == [(6, 2, 2), (3, 2, 2), (1, 2, 2)]
+    np.testing.assert_array_equal(paths[1][:, 0], [[1, 0], [1, 1], [1, 2]])
+    for inst, p in zip((A, B, HOME), paths, strict=True):
+        np.testing.assert_array_equal(p[0], inst.starts)
+        np.testing.assert_array_equal(p[-1], inst.goals)
+    assert wall > 0
+
+
+def test_random_policy_paths_are_valid_and_seeded():
+    outs = run_env_policy(resolve_policy("random"), [A, B], SETTINGS)
+    again = run_env_policy(resolve_policy("random"), [A, B], SETTINGS)
+    for out, rep, inst in zip(outs, again, (A, B), strict=True):
+        assert not out.error
+        np.testing.assert_array_equal(out.paths, rep.paths)
+        row, _ = outcome_to_row(inst, resolve_policy("random"), SETTINGS, out, link_metrics=False)
+        assert row.valid, row.error  # env transitions obey the checker's MAPF rules
+        assert row.steps <= SETTINGS.max_steps
+    td = RandomPolicy(0)(make_env(EnvConfig(), [A], SETTINGS).set_state(A.starts, A.goals))
+    assert td.get(keys.ACTION).shape == (1, 2)
+
+
+def test_checkpoint_policy_through_the_runner(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    ckpt = tmp_path / "greedy.pt"
+    ckpt.write_bytes(b"stand-in")
+    calls: list[str] = []
+
+    def fake_load(path: str):
+        calls.append(path)
+        return FollowPlan(16), EnvConfig(fov_radius=3)
+
+    monkeypatch.setattr(rollout_mod, "load_checkpoint", fake_load)
+    cfg = EvalConfig(
+        policies=[str(ckpt), "random"],
+        instances={"family": "empty-16-16", "count": 3, "swap_fraction": 0.0},
+        agents=[3],
+        max_steps=64,
+        rollout_batch=2,
+        progress=False,
+        plots=False,
+        animations=1,
+        animation_max_frames=4,
+        link_metrics=False,
+    )
+    run = run_evaluation(cfg, tmp_path / "out")
+    greedy = [r for r in run.rows if r.policy == "greedy"]
+    assert len(greedy) == 3 and calls == [str(ckpt.resolve())] * 2  # batches of 2 + 1
+    assert all(r.valid for r in run.rows)
+    assert all(r.makespan >= 1 for r in greedy if r.solved)
+    assert any(r.solved for r in greedy)
+    assert (tmp_path / "out" / "animations").is_dir()
+
+
+def test_unknown_policy_lists_the_choices():
+    with pytest.raises(ValueError, match="pibt"):
+        resolve_policy("nonsense")
+    with pytest.raises(ValueError, match="does not exist"):
+        resolve_policy("/no/such/policy.pt")
