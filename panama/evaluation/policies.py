@@ -8,6 +8,7 @@ policies run a batch of same-shape instances in one env).
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -21,6 +22,7 @@ from panama.evaluation.links import sinr_map
 
 RANDOM = "random"
 CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt")
+CHECKPOINT_IN_RUN_DIR = "last.pt"  # a training run dir names its latest checkpoint so
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,13 @@ class Outcome:
     info: dict[str, object] = field(default_factory=dict)
 
 
+def _checkpoint_name(path: Path) -> str:
+    """``run/last.pt`` -> ``run-last`` (training's generic names need their run dir), else stem."""
+    if re.fullmatch(r"last|stage\d+|checkpoint", path.stem):
+        return f"{path.resolve().parent.name}-{path.stem}"
+    return path.stem
+
+
 def resolve_policy(entry: str) -> PolicySpec:
     """Turn a ``policies=`` entry into a PolicySpec; raises ValueError listing the known names."""
     entry = str(entry)
@@ -82,10 +91,12 @@ def resolve_policy(entry: str) -> PolicySpec:
     if entry in available_planners():
         return PolicySpec(entry, "planner", entry)
     path = Path(entry).expanduser()
+    if path.is_dir() and (path / CHECKPOINT_IN_RUN_DIR).is_file():  # a training run dir
+        return PolicySpec(path.resolve().name, "checkpoint", str(path.resolve()))
     if path.suffix in CHECKPOINT_SUFFIXES or path.is_file():
         if not path.is_file():
             raise ValueError(f"checkpoint {path} does not exist")
-        return PolicySpec(path.stem, "checkpoint", str(path.resolve()))
+        return PolicySpec(_checkpoint_name(path), "checkpoint", str(path.resolve()))
     known = ", ".join([*available_planners(), RANDOM])
     raise ValueError(f"unknown policy {entry!r}: expected one of {known} or a checkpoint path")
 

@@ -34,16 +34,14 @@ def _network(grid: GridMap, _pool_seed: int, *, seed: int) -> Any:
 
 
 @functools.lru_cache(maxsize=4)
-def load_checkpoint(path: str) -> tuple[Policy, EnvConfig]:
-    """``panama.training.load_policy(path)`` -> (greedy policy, the env config it trained on)."""
-    from panama.training import load_policy  # the training worker's API
+def load_checkpoint(path: str, device: str = "cpu") -> tuple[Policy, EnvConfig]:
+    """``panama.training.load_policy`` -> (greedy policy, the env config it trained on).
 
-    loaded = load_policy(path)
-    if isinstance(loaded, tuple):
-        policy, env_cfg = loaded[0], loaded[1]
-    else:
-        policy = loaded.policy
-        env_cfg = getattr(loaded, "env_config", None) or loaded.env_cfg
+    ``path`` is a checkpoint file or a training run dir (its ``last.pt``); cached per process.
+    """
+    from panama.training import load_policy  # torch models only when a checkpoint is used
+
+    policy, env_cfg = load_policy(path, device=device)
     return policy, env_cfg
 
 
@@ -129,7 +127,7 @@ def run_env_policy(
 ) -> list[Outcome]:
     """Roll out ``spec`` (``random`` or a checkpoint) on a batch of same-map, same-N instances."""
     if spec.kind == "checkpoint":
-        policy, base = load_checkpoint(spec.target)
+        policy, base = load_checkpoint(spec.target, settings.device)
     else:
         policy, base = RandomPolicy(settings.seed), EnvConfig()
     try:

@@ -65,7 +65,7 @@ def save_paths(file: str | Path, solutions: list[SavedSolution]) -> Path:
         arrays[f"goals_{i}"] = _compact(np.asarray(sol.goals))
     arrays["index"] = np.array(json.dumps(index))
     file.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(file, **arrays)
+    np.savez_compressed(file, **arrays)  # type: ignore[arg-type]
     return file
 
 

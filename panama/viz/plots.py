@@ -125,7 +125,7 @@ def plot_vs_n(
                     color=color[policy],
                     **_style(net, both, bound),
                 )
-            _n_axis(ax, {r.agents for r in rows})
+            _n_axis(ax, sorted({int(r.agents) for r in rows}))
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
             if row_i == 0:

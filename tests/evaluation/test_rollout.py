@@ -72,7 +72,7 @@ def test_checkpoint_policy_through_the_runner(tmp_path: Path, monkeypatch: pytes
     ckpt.write_bytes(b"stand-in")
     calls: list[str] = []
 
-    def fake_load(path: str):
+    def fake_load(path: str, device: str = "cpu"):
         calls.append(path)
         return FollowPlan(16), EnvConfig(fov_radius=3)
 
@@ -103,3 +103,24 @@ def test_unknown_policy_lists_the_choices():
         resolve_policy("nonsense")
     with pytest.raises(ValueError, match="does not exist"):
         resolve_policy("/no/such/policy.pt")
+
+
+def test_real_checkpoint_from_training_runs(tmp_path: Path):
+    """An (untrained) checkpoint in the training format, loaded by panama.training.load_policy."""
+    from panama.models import QNetConfig, build_qnet
+    from panama.training.checkpoint import model_payload, observation_shape
+
+    env_cfg = EnvConfig(map="empty-8-8", num_agents=2, fov_radius=3)
+    qnet = build_qnet(QNetConfig(), observation_shape(env_cfg))
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    torch.save(
+        {**model_payload(QNetConfig(), env_cfg), "model": qnet.state_dict()}, run_dir / "last.pt"
+    )
+    spec = resolve_policy(str(run_dir))  # a run dir means its last.pt
+    assert (spec.kind, spec.name) == ("checkpoint", "run")
+    outs = run_env_policy(spec, [A, B], SETTINGS)
+    for out, inst in zip(outs, (A, B), strict=True):
+        assert not out.error, out.error
+        row, _ = outcome_to_row(inst, spec, SETTINGS, out, link_metrics=False)
+        assert row.valid and row.steps <= SETTINGS.max_steps

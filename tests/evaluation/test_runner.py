@@ -202,3 +202,51 @@ def test_scenario_and_generated_instances(movingai_dir: Path, tmp_path: Path):
     b = generated_instances("room-32-32-4", [4, 8], count=2, seed=5)
     assert [i.scenario for i in a] == ["room-32-32-4-gen-5", "room-32-32-4-gen-6"]
     np.testing.assert_array_equal(a[1].goals, b[3].goals)  # adding N=4 changes nothing
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expect"),
+    [
+        (
+            [],
+            {"policies": ["pibt"], "agents": [8], "network": [False], "family": "random-32-32-10"},
+        ),
+        (
+            ["policy=lacam", "agents=16", "network=true", "seeds=[0,1]"],
+            {"policies": ["lacam"], "agents": [16], "network": [True], "seeds": [0, 1]},
+        ),
+        (
+            [
+                "policies=[lacam,pibt,/tmp/ckpt.pt]",
+                "scenarios=../shared/movingai/scen",
+                "map=maps/x.map",
+                "network=[false,true]",
+                "workers=2",
+                "time_limit_s=2.5",
+            ],
+            {
+                "policies": ["lacam", "pibt", "/tmp/ckpt.pt"],
+                "scenarios": ["../shared/movingai/scen"],
+                "map": "maps/x.map",
+                "network": [False, True],
+                "workers": 2,
+                "family": None,
+            },
+        ),
+        (
+            ["instances.family=room-32-32-4", "instances.count=3", "agents=[8,16,32]"],
+            {"family": "room-32-32-4", "agents": [8, 16, 32]},
+        ),
+    ],
+)
+def test_hydra_overrides_compose_into_eval_config(overrides: list[str], expect: dict):
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    import panama.evaluate  # noqa: F401  (registers the evaluate_schema structured config)
+
+    with initialize_config_module(config_module="panama.conf", version_base="1.3"):
+        cfg = OmegaConf.to_object(compose(config_name="evaluate", overrides=overrides))
+    assert isinstance(cfg, EvalConfig)
+    for name, value in expect.items():
+        assert getattr(cfg, name) == value, name
