@@ -29,6 +29,37 @@ def action_deltas(device: torch.device | str = "cpu") -> torch.Tensor:
     return torch.tensor(np.array(ACTION_DELTAS), dtype=torch.int64, device=device)
 
 
+def move_table(free: torch.Tensor, width: int) -> torch.Tensor:
+    """Target of every action from every cell, bumps applied (rule 1).
+
+    Args:
+        free: (P, H*W) bool passable cells of P maps.
+        width: W.
+
+    Returns:
+        (P, H*W, 5) int64 flat target cell (the cell itself where the move is off the map or
+        into an obstacle).
+    """
+    p, hw = free.shape
+    cell = torch.arange(hw, device=free.device).expand(p, hw)
+    return torch.stack([bumped_targets(cell, torch.full_like(cell, a), free, width)
+                        for a in range(5)], -1)
+
+
+def bumped_targets(cell: torch.Tensor, action: torch.Tensor, free: torch.Tensor, width: int,
+                   deltas: torch.Tensor | None = None) -> torch.Tensor:
+    """(B, N) cells and actions -> (B, N) int64 targets; off-map/obstacle moves stay."""
+    if deltas is None:
+        deltas = action_deltas(cell.device)
+    height = free.shape[1] // width
+    row, col = cell // width, cell % width
+    d = deltas[action]  # (B, N, 2)
+    trow, tcol = row + d[..., 0], col + d[..., 1]
+    inside = (trow >= 0) & (trow < height) & (tcol >= 0) & (tcol < width)
+    target = torch.where(inside, trow * width + tcol, cell)
+    return torch.where(free.gather(1, target), target, cell)
+
+
 def resolve_moves(
     cell: torch.Tensor,
     action: torch.Tensor,
@@ -38,9 +69,8 @@ def resolve_moves(
     *,
     occ: torch.Tensor | None = None,
     claim: torch.Tensor | None = None,
-    deltas: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """One synchronous transition of all agents.
+    """One synchronous transition of all agents (rules 1-4).
 
     Args:
         cell: (B, N) int64 flat cells ``row * width + col``; distinct within each env.
@@ -48,40 +78,53 @@ def resolve_moves(
         rank: (B, N) int64 priority ranks, 0 = highest, distinct within each env.
         free: (B, H*W) bool, True on passable cells.
         width: W.
-        occ: optional scratch (B, H*W) int64 filled with -1; restored before returning.
-        claim: optional scratch (B, H*W) int64 filled with int64 max; restored before returning.
-        deltas: optional (5, 2) int64 action deltas on the right device.
+        occ, claim: optional scratch buffers, see :func:`resolve_conflicts`.
 
     Returns:
         new_cell: (B, N) int64 cells after the step (distinct, all free).
         blocked: (B, N) bool, the agent tried to move (action != 0) but stays.
     """
+    target = bumped_targets(cell, action, free, width)
+    new_cell = resolve_conflicts(cell, target, rank, free.shape[1], occ=occ, claim=claim)
+    return new_cell, (action != 0) & (new_cell == cell)
+
+
+def resolve_conflicts(
+    cell: torch.Tensor,
+    target: torch.Tensor,
+    rank: torch.Tensor,
+    cells: int,
+    *,
+    occ: torch.Tensor | None = None,
+    claim: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """Rules 2-4 on bump-free targets.
+
+    Args:
+        cell: (B, N) int64 current cells (distinct per env).
+        target: (B, N) int64 wanted cells (free; equal to ``cell`` for a stay).
+        rank: (B, N) int64 priority ranks, 0 = highest.
+        cells: H*W.
+        occ: optional scratch (B, H*W) int64 filled with -1; restored before returning.
+        claim: optional scratch (B, H*W) int64 filled with int64 max; restored before returning.
+
+    Returns:
+        (B, N) int64 cells after the step.
+    """
     b, n = cell.shape
-    hw = free.shape[1]
     dev = cell.device
-    if deltas is None:
-        deltas = action_deltas(dev)
     if occ is None:
-        occ = torch.full((b, hw), -1, dtype=torch.int64, device=dev)
+        occ = torch.full((b, cells), -1, dtype=torch.int64, device=dev)
     if claim is None:
-        claim = torch.full((b, hw), _FREE_KEY, dtype=torch.int64, device=dev)
-    row, col = cell // width, cell % width
-    d = deltas[action]  # (B, N, 2)
-    trow, tcol = row + d[..., 0], col + d[..., 1]
-    height = hw // width
-    inside = (trow >= 0) & (trow < height) & (tcol >= 0) & (tcol < width)
-    target = torch.where(inside, trow * width + tcol, cell)  # (B, N) int64
-    target = torch.where(free.gather(1, target), target, cell)  # obstacle bumps stay
+        claim = torch.full((b, cells), _FREE_KEY, dtype=torch.int64, device=dev)
     moving = target != cell  # (B, N) bool
 
-    agent_ids = torch.arange(n, device=dev).expand(b, n)
-    occ.scatter_(1, cell, agent_ids)
-    occupant = occ.gather(1, target)  # (B, N) agent on the target cell now, or -1
+    occ.scatter_(1, cell, torch.arange(n, device=dev).expand(b, n))
+    occupant = occ.gather(1, target)  # (B, N) agent on the target cell now, or -1 (or self)
     occ.scatter_(1, cell, -1)
-    has_occ = occupant >= 0
-    occupant = occupant.clamp(min=0)
     # A swap never dissolves on its own (both agents only lose moves), so detect it once.
-    swap = moving & has_occ & (target.gather(1, occupant) == cell) & moving.gather(1, occupant)
+    # The occupant of a moving agent's target is another agent (or nobody: index clamped to 0).
+    swap = moving & (occupant >= 0) & (target.gather(1, occupant.clamp(min=0)) == cell)
     moving = moving & ~swap
     target = torch.where(swap, cell, target)
 
@@ -94,8 +137,7 @@ def resolve_moves(
             break
         moving = moving & ~lose
         target = torch.where(lose, cell, target)
-    blocked = (action != 0) & ~moving
-    return target, blocked
+    return target
 
 
-__all__ = ["action_deltas", "resolve_moves"]
+__all__ = ["action_deltas", "bumped_targets", "move_table", "resolve_conflicts", "resolve_moves"]

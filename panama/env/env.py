@@ -14,12 +14,12 @@ from torchrl.envs import EnvBase
 
 from panama.env import keys
 from panama.env.config import EnvConfig
-from panama.env.conflicts import action_deltas, resolve_moves
+from panama.env.conflicts import move_table, resolve_conflicts
 from panama.env.fields import FIELD_STORE, planned_cells
 from panama.env.generator import InstanceGenerator, make_generator
 from panama.env.metrics import episode_spec, episode_values, info_spec
 from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables
-from panama.env.observer import Observer
+from panama.env.observer import Observer, take
 from panama.env.priority import priority_ranks
 from panama.env.reward import RewardFn
 from panama.env.types import EnvState
@@ -80,7 +80,6 @@ class PanamaEnv(EnvBase):
             raise ValueError(f"generator has {self._generator.num_agents} agents, config "
                              f"{cfg.num_agents}")
         self._network_builder = network_builder
-        self._deltas = action_deltas(self.device)
         self._state: EnvState | None = None
         self._observer: Observer | None = None
         self._stage_pending = False
@@ -141,6 +140,7 @@ class PanamaEnv(EnvBase):
         self.height, self.width = h, w
         self._static = self.observer.static_layers(blocked, sinr)  # (P, 2, Hp, Wp)
         self._pool_free = (~blocked).reshape(len(pool), h * w).to(self.device)  # (P, H*W)
+        self._moves = move_table(self._pool_free, w).reshape(-1)  # (P*H*W*5,) bumped targets
         self._pool_seed = seed
 
     def _make_specs(self) -> None:
@@ -289,19 +289,23 @@ class PanamaEnv(EnvBase):
 
     # ---------------------------------------------------------------------------------- step
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        s, b, n = self.state, self._nb, self.num_agents
-        action = tensordict.get(keys.ACTION).reshape(b, n).to(torch.int64)
-        new_cell, blocked = resolve_moves(s.cell, action, s.rank, s.free, self.width,
-                                          occ=self._occ, claim=self._claim, deltas=self._deltas)
+        s, b, n, hw = self.state, self._nb, self.num_agents, self.height * self.width
+        action = tensordict.get(keys.ACTION).reshape(b, n)
+        if action.dtype != torch.int64:
+            action = action.to(torch.int64)
+        map_base = (s.map_id * hw).unsqueeze(-1)  # (B, 1)
+        target = take(self._moves, (map_base + s.cell) * 5 + action)  # (B, N) bumps applied
+        new_cell = resolve_conflicts(s.cell, target, s.rank, hw, occ=self._occ,
+                                     claim=self._claim)
+        blocked = (action != 0) & (new_cell == s.cell)
         conflict = self.observer.path_conflict(s.cell, new_cell, s.plan, s.rank)
         d_new = s.dist.gather(2, new_cell.unsqueeze(-1)).squeeze(-1).to(torch.int64)
         on_goal = new_cell == s.goal
         t = s.t + 1
         link = None
         if self._links is not None:
-            flat = s.map_id.unsqueeze(-1) * (self.height * self.width) + new_cell  # (B, N)
-            link = (self._links.exposed.view(-1)[flat], self._links.sinr_db.view(-1)[flat],
-                    self._links.rate_bps.view(-1)[flat], self._links.blackout.view(-1)[flat])
+            flat = map_base + new_cell  # (B, N)
+            link = tuple(take(t.view(-1), flat) for t in self._links)
         terms = self._reward.terms(
             first_arrival=on_goal & ~s.reached, blocked=blocked, dist_before=s.d,
             dist_after=d_new, path_conflict=conflict,
@@ -323,22 +327,22 @@ class PanamaEnv(EnvBase):
     # -------------------------------------------------------------------------------- output
     def _output(self, step: tuple | None) -> TensorDictBase:
         s, b, n, dev = self.state, self._nb, self.num_agents, self.device
-        bs, lead = self.batch_size, (*self.batch_size, n)
+        bs, lead = self.batch_size, torch.Size((*self.batch_size, n))
+        new = TensorDict._new_unsafe
 
         def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
-            return x.reshape(*bs, *x.shape[1:])
+            return x.view(*bs, *x.shape[1:])
 
         spatial, vector = self.observer.observe(s.cell, s.goal, s.on_goal, s.plan, s.rank)
         if step is None:
             terms = self._reward.zero_terms(b, dev)
             blocked = conflict = torch.zeros(b, n, dtype=torch.bool, device=dev)
             terminated = torch.zeros(b, 1, dtype=torch.bool, device=dev)
-            truncated = terminated
+            truncated = terminated.clone()
             link = None
             if self._links is not None:
                 flat = s.map_id.unsqueeze(-1) * (self.height * self.width) + s.cell
-                link = (None, self._links.sinr_db.view(-1)[flat],
-                        self._links.rate_bps.view(-1)[flat], self._links.blackout.view(-1)[flat])
+                link = tuple(take(t.view(-1), flat) for t in self._links)
         else:
             terms, blocked, conflict, link = step
             terminated = s.on_goal.all(-1, keepdim=True)  # (B, 1)
@@ -346,26 +350,26 @@ class PanamaEnv(EnvBase):
             if self._stage_pending:
                 truncated = ~terminated
         done = terminated | truncated
-        info = {"priority": s.rank, "on_goal": s.on_goal, "collided": blocked,
-                "path_conflict": conflict}
+        info = {"priority": sh(s.rank), "on_goal": sh(s.on_goal), "collided": sh(blocked),
+                "path_conflict": sh(conflict)}
         if link is not None:
-            info.update(sinr_db=link[1], rate_bps=link[2], blackout=link[3])
-        agents: dict[str, Any] = {
-            "observation": TensorDict({"spatial": sh(spatial), "vector": sh(vector)},
-                                      batch_size=lead, device=dev),
-            "reward_terms": TensorDict({k: sh(v.unsqueeze(-1)) for k, v in terms.items()},
-                                       batch_size=lead, device=dev),
-            "info": TensorDict({k: sh(v) for k, v in info.items()}, batch_size=lead, device=dev),
-            "done": sh(done.unsqueeze(1).expand(b, n, 1).clone()),
-            "terminated": sh(terminated.unsqueeze(1).expand(b, n, 1).clone()),
-            "truncated": sh(truncated.unsqueeze(1).expand(b, n, 1).clone()),
+            info.update(sinr_db=sh(link[1]), rate_bps=sh(link[2]), blackout=sh(link[3]))
+        flags = torch.stack([done, terminated, truncated]).unsqueeze(2).expand(3, b, n, 1)
+        flags = flags.reshape(3, *lead, 1)  # one copy for the three per-agent flags
+        agents = {
+            "observation": new({"spatial": sh(spatial), "vector": sh(vector)}, batch_size=lead,
+                               device=dev),
+            "reward_terms": new({k: v.view(*lead, 1) for k, v in terms.items()},
+                                batch_size=lead, device=dev),
+            "info": new(info, batch_size=lead, device=dev),
+            "done": flags[0], "terminated": flags[1], "truncated": flags[2],
         }
         if step is not None:
-            agents["reward"] = sh(sum(terms.values()).unsqueeze(-1))
-        episode = {k: sh(v) for k, v in episode_values(s, self.cfg.network).items()}
-        return TensorDict(
-            {keys.AGENTS: TensorDict(agents, batch_size=lead, device=dev),
-             keys.EPISODE: TensorDict(episode, batch_size=bs, device=dev),
+            agents["reward"] = torch.stack(list(terms.values())).sum(0).view(*lead, 1)
+        episode = {k: v.view(*bs, 1) for k, v in episode_values(s, self.cfg.network).items()}
+        return new(
+            {keys.AGENTS: new(agents, batch_size=lead, device=dev),
+             keys.EPISODE: new(episode, batch_size=bs, device=dev),
              "done": sh(done), "terminated": sh(terminated), "truncated": sh(truncated)},
             batch_size=bs, device=dev)
 

@@ -37,6 +37,9 @@ class LinkTables:
     rate_bps: torch.Tensor
     blackout: torch.Tensor
 
+    def __iter__(self):
+        return iter((self.exposed, self.sinr_db, self.rate_bps, self.blackout))
+
 
 def default_builder(wireless: Any | None) -> NetworkBuilder:
     """``panama.wireless.build_network`` with ``wireless`` (or the default WirelessConfig)."""

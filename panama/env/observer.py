@@ -1,8 +1,8 @@
 """Per-agent observations (design §2): a (4, V, V) field of view and a (3 + 2k) vector.
 
 All B envs keep one padded layer tensor ``layers`` (B, 4, H+2r, W+2r) float32:
-  0 obstacles (1 off the map), 1 agents, 2 intentions as the minimum priority rank of the agents
-  whose communicated path covers the cell (N where none), 3 normalized SINR on free cells.
+  0 obstacles (1 off the map), 1 agents, 2 intentions as minus the minimum priority rank of the
+  agents whose communicated path covers the cell (-N where none), 3 normalized SINR on free cells.
 Channels 0 and 3 change only at reset; 1 and 2 are patched in place each step (O(N·m) writes).
 Every agent's window is then one gather of 4·V rows of V contiguous floats (``index_select`` on
 an overlapping-rows view), so building observations costs about one write of the output.
@@ -11,12 +11,62 @@ Intentions: agent i sees a cell of agent j's next m planned cells iff j has a hi
 (smaller rank) and is within Chebyshev range R. When r + m <= R (the default, 7 + 5 <= 14), every
 agent whose path reaches i's window is within R, so "minimum rank < rank_i" is exact; otherwise
 the pairwise rule is evaluated directly (O(N²·m), for small N).
+
+Output buffers are recycled once nobody else references them (see :class:`BufferRing`): a fresh
+multi-megabyte tensor per step costs more in page faults than the gather itself.
 """
 
 from __future__ import annotations
 
+import sys
+
 import torch
 from torchrl.data import Bounded, Composite
+
+
+def take(table: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    """``table[index]`` for a 1-D table (index_select is several times faster on CPU)."""
+    return torch.index_select(table, 0, index.reshape(-1)).view(index.shape)
+
+
+class BufferRing:
+    """A few reusable output tensors; one is handed out again only when no one else holds it.
+
+    "No one else" = the tensor object is referenced only by the ring and its storage by no other
+    tensor, view or numpy array, and it is not in shared memory. A rollout that keeps every
+    step's TensorDict therefore gets fresh tensors; a collector that copies and drops them gets
+    the same few buffers back, without the kernel zeroing new pages every step.
+
+    Args:
+        size: buffers kept (older ones are forgotten, not reused).
+        enabled: False allocates a fresh tensor every time.
+    """
+
+    def __init__(self, size: int = 4, enabled: bool = True) -> None:
+        self.size, self.enabled = size, enabled
+        self._bufs: list[torch.Tensor] = []
+
+    @staticmethod
+    def _free(buf: torch.Tensor) -> bool:
+        # refs: the ring's list slot, the argument, getrefcount's argument; storage: buf and the
+        # temporary from untyped_storage()
+        return (sys.getrefcount(buf) <= 3 and not buf.is_shared()
+                and torch._C._storage_Use_Count(buf.untyped_storage()._cdata) <= 2)
+
+    def take(self, shape: tuple[int, ...], dtype: torch.dtype,
+             device: torch.device) -> torch.Tensor:
+        """An uninitialized tensor of ``shape`` that nobody else references."""
+        if self.enabled:
+            for i in range(len(self._bufs)):
+                if (self._bufs[i].shape == shape and self._bufs[i].dtype == dtype
+                        and self._free(self._bufs[i])):
+                    return self._bufs[i]
+        buf = torch.empty(shape, dtype=dtype, device=device)
+        if self.enabled:
+            self._bufs.append(buf)
+            if len(self._bufs) > self.size:
+                self._bufs.pop(0)
+        return buf
 
 
 class Observer:
@@ -35,7 +85,8 @@ class Observer:
     channels = 4
 
     def __init__(self, num_agents: int, height: int, width: int, fov_radius: int, waypoints: int,
-                 comm_steps: int, comm_range: int, device: torch.device | str = "cpu") -> None:
+                 comm_steps: int, comm_range: int, device: torch.device | str = "cpu",
+                 reuse_buffers: bool = True) -> None:
         self.n, self.h, self.w, self.r = num_agents, height, width, fov_radius
         self.k, self.m, self.comm_range = waypoints, comm_steps, comm_range
         self.v = 2 * fov_radius + 1
@@ -48,10 +99,18 @@ class Observer:
         cols = torch.arange(height * width, device=self.device) % width
         # padded flat index (within one channel) of each map cell: (H*W,) int64
         self.pad_index = (rows + fov_radius) * self.wp + cols + fov_radius
+        # window top-left in a padded plane, per cell: (H*W,) int64
+        self.window_index = rows * self.wp + cols
+        # row / max(H, W) and col / max(H, W) per cell: (H*W,) float32, for the vector features
+        self.scaled_row = rows.to(torch.float32) * self.scale
+        self.scaled_col = cols.to(torch.float32) * self.scale
         ch = torch.arange(self.channels, device=self.device)[:, None] * self.plane
         dy = torch.arange(self.v, device=self.device)[None, :] * self.wp
         self.row_offsets = (ch + dy).reshape(-1)  # (4V,) start of each window row
         self.layers = torch.zeros(0, self.channels, self.hp, self.wp, device=self.device)
+        self._ring = BufferRing(enabled=reuse_buffers)
+        self._index = torch.zeros(0, dtype=torch.int64, device=self.device)
+        self._env_off = torch.zeros(0, 1, dtype=torch.int64, device=self.device)
 
     # ----------------------------------------------------------------------------------- spec
     def spec(self, batch_shape: torch.Size) -> Composite:
@@ -70,7 +129,11 @@ class Observer:
         """(Re)allocate layers for ``batch`` envs (all cells blocked until loaded)."""
         self.layers = torch.zeros(batch, self.channels, self.hp, self.wp, device=self.device)
         self.layers[:, 0] = 1.0
-        self.layers[:, 2] = float(self.n)
+        self.layers[:, 2] = -float(self.n)
+        self._index = torch.empty(batch, self.n, self.channels * self.v, dtype=torch.int64,
+                                  device=self.device)
+        self._env_off = (torch.arange(batch, device=self.device)[:, None]
+                         * (self.channels * self.plane))
 
     def static_layers(self, blocked: torch.Tensor, sinr: torch.Tensor) -> torch.Tensor:
         """(P, H, W) bool obstacles, (P, H, W) float SINR in [0, 1] -> (P, 2, Hp, Wp) padded."""
@@ -92,28 +155,28 @@ class Observer:
         lay[:, 0] = static[:, 0]
         lay[:, 3] = static[:, 1]
         lay[:, 1] = 0.0
-        lay[:, 2] = float(self.n)
+        lay[:, 2] = -float(self.n)
         flat = lay.view(len(rows), -1)
-        flat.scatter_(1, self.plane + self.pad_index[cell], 1.0)
+        flat.scatter_(1, self.plane + take(self.pad_index, cell), 1.0)
         if self.exact_by_rank:
-            cells = self.pad_index[plan[..., : self.m]].flatten(1) + 2 * self.plane
-            vals = rank.to(torch.float32).unsqueeze(-1).expand(-1, -1, self.m).flatten(1)
-            flat.scatter_reduce_(1, cells, vals, reduce="amin")
+            cells = take(self.pad_index, plan[..., : self.m]).flatten(1) + 2 * self.plane
+            vals = (-rank.to(torch.float32)).unsqueeze(-1).expand(-1, -1, self.m).flatten(1)
+            flat.scatter_reduce_(1, cells, vals, reduce="amax")
         self.layers[rows] = lay
 
     def update(self, old_cell: torch.Tensor, new_cell: torch.Tensor, old_plan: torch.Tensor,
                new_plan: torch.Tensor, rank: torch.Tensor) -> None:
         """Patch channels 1 and 2 of all envs after a step (cells (B, N), plans (B, N, >=m))."""
         flat = self.layers.view(self.layers.shape[0], -1)
-        flat.scatter_(1, self.plane + self.pad_index[old_cell], 0.0)
-        flat.scatter_(1, self.plane + self.pad_index[new_cell], 1.0)
+        flat.scatter_(1, self.plane + take(self.pad_index, old_cell), 0.0)
+        flat.scatter_(1, self.plane + take(self.pad_index, new_cell), 1.0)
         if self.exact_by_rank:
             off = 2 * self.plane
-            flat.scatter_(1, self.pad_index[old_plan[..., : self.m]].flatten(1) + off,
-                          float(self.n))
-            vals = rank.to(torch.float32).unsqueeze(-1).expand(-1, -1, self.m).flatten(1)
-            flat.scatter_reduce_(1, self.pad_index[new_plan[..., : self.m]].flatten(1) + off,
-                                 vals, reduce="amin")
+            flat.scatter_(1, take(self.pad_index, old_plan[..., : self.m]).flatten(1) + off,
+                          -float(self.n))
+            vals = (-rank.to(torch.float32)).unsqueeze(-1).expand(-1, -1, self.m).flatten(1)
+            flat.scatter_reduce_(1, take(self.pad_index, new_plan[..., : self.m]).flatten(1) + off,
+                                 vals, reduce="amax")
 
     # ---------------------------------------------------------------------------- intentions
     def _visible_pairs(self, cell: torch.Tensor, rank: torch.Tensor) -> torch.Tensor:
@@ -132,8 +195,8 @@ class Observer:
         """
         if self.exact_by_rank:
             flat = self.layers.view(self.layers.shape[0], -1)
-            heard = flat.gather(1, 2 * self.plane + self.pad_index[new_cell])
-            return heard < rank.to(torch.float32)
+            heard = flat.gather(1, 2 * self.plane + take(self.pad_index, new_cell))  # -min rank
+            return heard + rank.to(torch.float32) > 0
         vis = self._visible_pairs(cell, rank)  # (B, N, N)
         on_path = (plan[:, None, :, : self.m] == new_cell[:, :, None, None]).any(-1)
         return (vis & on_path).any(-1)
@@ -154,21 +217,20 @@ class Observer:
         """
         b, n = cell.shape
         r, v = self.r, self.v
-        lay = self.layers
-        flat = lay.view(-1)
+        flat = self.layers.view(-1)
+        top_left = self._env_off + take(self.window_index, cell)  # (B, N)
+        spatial = self._ring.take((b, n, self.channels, v, v), torch.float32, self.device)
         rows_view = flat.as_strided((flat.numel() - v + 1, v), (1, 1))
-        env_off = torch.arange(b, device=cell.device)[:, None] * (self.channels * self.plane)
-        top_left = env_off + self.pad_index[cell] - (r * self.wp + r)  # (B, N)
-        index = (top_left[..., None] + self.row_offsets).view(-1)  # (B*N*4V,)
-        spatial = torch.index_select(rows_view, 0, index).view(b, n, self.channels, v, v)
+        index = torch.add(top_left.unsqueeze(-1), self.row_offsets, out=self._index)
+        torch.index_select(rows_view, 0, index.view(-1), out=spatial.view(-1, v))
         spatial[:, :, 1, r, r] = 0.0  # "other agents": not the observer itself
-        ch2 = spatial[:, :, 2]
         if self.exact_by_rank:
-            # minimum rank on the cell < own rank  <=>  clamp(rank - min_rank, 0, 1) == 1
-            ch2.neg_().add_(rank.to(torch.float32)[..., None, None]).clamp_(0.0, 1.0)
+            # rank - min_rank >= 1  <=>  a higher-priority agent's path covers the cell
+            ch2 = spatial[:, :, 2]
+            ch2.add_(rank.to(torch.float32)[..., None, None]).clamp_(0.0, 1.0)
         else:
-            ch2.zero_()
-            self._mark_pairwise(ch2, cell, plan, rank)
+            spatial[:, :, 2].zero_()
+            self._mark_pairwise(spatial[:, :, 2], cell, plan, rank)
         return spatial, self._vector(cell, goal, on_goal, plan)
 
     def _mark_pairwise(self, ch2: torch.Tensor, cell: torch.Tensor, plan: torch.Tensor,
@@ -184,14 +246,13 @@ class Observer:
 
     def _vector(self, cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
                 plan: torch.Tensor) -> torch.Tensor:
-        w = self.w
-        pr, pc = (cell // w).unsqueeze(-1), (cell % w).unsqueeze(-1)  # (B, N, 1)
-        goal_off = torch.cat([goal.unsqueeze(-1) // w - pr, goal.unsqueeze(-1) % w - pc], -1)
-        steps = plan[..., : self.k]
-        plan_off = torch.stack([steps // w - pr, steps % w - pc], -1).flatten(-2)  # (B, N, 2k)
-        offsets = torch.cat([goal_off, plan_off], -1).to(torch.float32) * self.scale
+        cells = torch.cat([cell.unsqueeze(-1), goal.unsqueeze(-1), plan[..., : self.k]], -1)
+        rows = take(self.scaled_row, cells)  # (B, N, 2 + k)
+        cols = take(self.scaled_col, cells)
+        offsets = torch.stack([rows[..., 1:] - rows[..., :1], cols[..., 1:] - cols[..., :1]],
+                              -1).flatten(-2)  # (B, N, 2 + 2k): goal, then planned cells
         reached = on_goal.to(torch.float32).unsqueeze(-1)
         return torch.cat([offsets[..., :2], reached, offsets[..., 2:]], -1)
 
 
-__all__ = ["Observer"]
+__all__ = ["BufferRing", "Observer"]

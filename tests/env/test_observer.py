@@ -113,10 +113,12 @@ def test_intentions_respect_comm_range():
 
 @pytest.mark.parametrize("factor", [2.0, 1.0, 0.5])
 @pytest.mark.parametrize("network", [False, True])
-def test_spatial_matches_naive_reference(factor, network):
+@pytest.mark.parametrize("reuse", [True, False])
+def test_spatial_matches_naive_reference(factor, network, reuse):
     cfg = EnvConfig(map="random-10-12-25", num_agents=12, fov_radius=3, comm_steps=3,
                     comm_range_factor=factor, network=network, map_pool_size=2, max_steps=500)
     env = PanamaEnv(cfg, batch_size=[2], network_builder=fake_builder)
+    env.observer._ring.enabled = reuse
     td = env.reset()
     rng = np.random.default_rng(1)
     for t in range(12):
@@ -138,3 +140,35 @@ def test_stay_keeps_observation():
     a = env._output(step=None)["agents", "observation", "spatial"].clone()
     b = step(env, [STAY])["agents", "observation", "spatial"]
     assert torch.equal(a, b)
+
+
+def test_buffer_ring_reuses_only_unreferenced_buffers():
+    from panama.env.observer import BufferRing
+
+    ring = BufferRing(size=4)
+    a = ring.take((2, 3), torch.float32, torch.device("cpu"))
+    ptr = a.data_ptr()
+    b = ring.take((2, 3), torch.float32, torch.device("cpu"))
+    assert b.data_ptr() != ptr  # a is still held
+    del a
+    c = ring.take((2, 3), torch.float32, torch.device("cpu"))
+    assert c.data_ptr() == ptr  # a was dropped: reused
+    view = c.view(6)
+    del c
+    assert ring.take((2, 3), torch.float32, torch.device("cpu")).data_ptr() != ptr  # view held
+    del view
+    arr = ring.take((2, 3), torch.float32, torch.device("cpu")).numpy()
+    assert ring.take((2, 3), torch.float32, torch.device("cpu")).data_ptr() != \
+        arr.__array_interface__["data"][0]
+
+
+def test_rollout_observations_are_not_overwritten():
+    env = PanamaEnv(EnvConfig(num_agents=4, max_steps=100), batch_size=[2])
+    td = env.reset()
+    kept = []
+    for _ in range(8):
+        td = env.rand_step(td)["next"]
+        kept.append((td["agents", "observation", "spatial"], td["agents", "observation",
+                                                                "spatial"].clone()))
+    for live, copy in kept:
+        assert torch.equal(live, copy)
