@@ -103,7 +103,6 @@ class RunLogger:
             kwargs["wandb_kwargs"] = {
                 "project": self.cfg.project,
                 "config": hparams,
-                "save_dir": str(self.run_dir),
                 "offline": os.environ["WANDB_MODE"] == "offline",
             }
         logger = get_logger(

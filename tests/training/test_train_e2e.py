@@ -1,0 +1,163 @@
+"""``python -m panama.train`` end to end: smoke run, checkpoint, resume, multirun, learning."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_module
+from omegaconf import OmegaConf
+
+import panama.train  # noqa: F401  (registers the train_schema structured config)
+from panama.env import make_env
+from panama.training import Trainer, load_policy
+from panama.training.checkpoint import load_checkpoint
+from panama.training.curriculum import greedy_evaluation
+
+
+def run_train(tmp: Path, *overrides: str, timeout: int = 180) -> subprocess.CompletedProcess:
+    env = {**os.environ, "WANDB_MODE": "offline", "HYDRA_FULL_ERROR": "1"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "panama.train", *overrides],
+        cwd=tmp,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    return proc
+
+
+def compose_train(*overrides: str):
+    with initialize_config_module(config_module="panama.conf", version_base="1.3"):
+        return OmegaConf.to_object(compose(config_name="config", overrides=list(overrides)))
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory) -> Path:
+    tmp = tmp_path_factory.mktemp("smoke")
+    run_train(tmp, "experiment=smoke", f"hydra.run.dir={tmp / 'a'}")
+    return tmp / "a"
+
+
+def test_smoke_run_writes_outputs(smoke_run: Path):
+    for name in (
+        "last.pt",
+        "config.yaml",
+        "git_revision.txt",
+        "events.jsonl",
+        ".hydra/config.yaml",
+        "csv/scalars/train/loss.csv",
+        "csv/scalars/eval/success.csv",
+        "csv/scalars/episode/success.csv",
+        "csv/scalars/time/learn.csv",
+    ):
+        assert (smoke_run / name).is_file(), name
+    assert not list(smoke_run.glob("*.tmp"))  # atomic writes leave no temp file
+    state = load_checkpoint(smoke_run)["state"]
+    assert state["agent_steps"] >= 1024 and state["updates"] > 0 and state["episodes"] > 0
+    events = [json.loads(line)["event"] for line in (smoke_run / "events.jsonl").open()]
+    assert events[0] == "stage_start" and events[-1] == "run_end"
+    assert "seed: 0" in (smoke_run / "config.yaml").read_text()
+
+
+def test_resume_restores_identical_counters_and_parameters(smoke_run: Path, tmp_path: Path):
+    saved = load_checkpoint(smoke_run)
+    cfg = compose_train("experiment=smoke", f"resume={smoke_run}")
+    trainer = Trainer(cfg, tmp_path / "resumed")
+    now = trainer.state_dict()
+    for key in (
+        "agent_steps",
+        "env_steps",
+        "updates",
+        "batches",
+        "episodes",
+        "stage",
+        "stage_agent_steps",
+        "stage_updates",
+        "collector_generation",
+        "update_carry",
+    ):
+        assert now["state"][key] == saved["state"][key], key
+    for part in ("model", "loss", "actor"):
+        for name, value in saved[part].items():
+            assert torch.equal(now[part][name], value), (part, name)
+    assert now["optimizer"]["state"].keys() == saved["optimizer"]["state"].keys()
+    for i, st in saved["optimizer"]["state"].items():
+        assert torch.equal(now["optimizer"]["state"][i]["exp_avg"], st["exp_avg"])
+    assert trainer._beta_state == saved["beta_scheduler"]
+    assert torch.equal(now["rng"]["torch"], saved["rng"]["torch"])
+    trainer.logger.close()
+
+
+def test_resume_continues_the_run(smoke_run: Path, tmp_path: Path):
+    saved = load_checkpoint(smoke_run)["state"]
+    run_train(
+        tmp_path,
+        "experiment=smoke",
+        f"resume={smoke_run}",
+        "total_agent_steps=2048",
+        f"hydra.run.dir={tmp_path / 'b'}",
+    )
+    state = load_checkpoint(tmp_path / "b")["state"]
+    assert state["agent_steps"] >= 2048 > saved["agent_steps"]
+    assert state["updates"] > saved["updates"]
+    assert state["collector_generation"] == saved["collector_generation"] + 1
+    events = [json.loads(line)["event"] for line in (tmp_path / "b" / "events.jsonl").open()]
+    assert events[:2] == ["resumed", "stage_resume"]
+
+
+def test_multirun_gives_each_job_its_own_outputs(tmp_path: Path):
+    sweep = tmp_path / "sweep"
+    run_train(
+        tmp_path,
+        "-m",
+        "experiment=smoke",
+        "seed=0,1",
+        "collector=single",
+        "total_agent_steps=256",
+        f"hydra.sweep.dir={sweep}",
+    )
+    for job, seed in (("0", 0), ("1", 1)):
+        assert (sweep / job / "last.pt").is_file()
+        assert (sweep / job / "csv" / "scalars" / "train" / "agent_steps.csv").is_file()
+        assert load_checkpoint(sweep / job)["config"]["seed"] == seed
+
+
+def _random_policy(td):
+    td.set(("agents", "action"), torch.randint(0, 5, td.get(("agents", "done")).shape[:-1]))
+    return td
+
+
+@pytest.mark.parametrize("seed", [int(os.environ.get("PANAMA_LEARN_SEED", 0))])
+def test_learning_beats_random_on_a_tiny_map(tmp_path: Path, seed: int):
+    """Empty 8x8, one agent, 24 steps: the greedy policy reaches the goal far more often."""
+    torch.manual_seed(0)
+    cfg = compose_train(
+        "experiment=smoke",
+        "total_agent_steps=16384",
+        "optim.lr=1e-3",
+        "algo.replay_ratio=2",
+        "algo.batch_size=64",
+        "algo.eps_anneal_agent_steps=4096",
+        "buffer.beta_anneal_updates=500",
+        "curriculum.eval_interval_agent_steps=2048",
+        "curriculum.threshold=1.0",
+        "curriculum.eval_episodes=32",
+        f"seed={seed}",
+    )
+    state = Trainer(cfg, tmp_path / "run").run()
+    policy, env_cfg = load_policy(tmp_path / "run")
+    assert env_cfg.map == "empty-8-8" and env_cfg.num_agents == 1
+    env = make_env(env_cfg, batch_size=[64], seed=12345)  # held-out: neither train nor eval
+    trained = greedy_evaluation(policy, env, seed=12345)["success"]
+    random = greedy_evaluation(_random_policy, env, seed=12345)["success"]
+    print(f"greedy success {trained:.2f} vs random {random:.2f}; {state.graduations}")
+    assert trained >= 0.8, (trained, state)
+    assert random <= 0.5 and trained >= random + 0.4, (trained, random)
