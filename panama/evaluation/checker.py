@@ -92,24 +92,24 @@ def validate_solution(
         )
         return ValidationReport(tuple(found))
     paths = paths.astype(np.int64)
-    for i in np.flatnonzero((paths[0] != starts).any(axis=1)):
-        if add("start", int(i), 0, f"starts at {_cell(paths[0, i])}, not {_cell(starts[i])}"):
+    for i in np.flatnonzero((paths[0] != starts).any(axis=1)).tolist():
+        if add("start", i, 0, f"starts at {_cell(paths[0, i])}, not {_cell(starts[i])}"):
             return ValidationReport(tuple(found), True)
 
     inside = (paths[..., 0] >= 0) & (paths[..., 0] < h) & (paths[..., 1] >= 0) & (paths[..., 1] < w)
     rr, cc = np.where(inside, paths[..., 0], 0), np.where(inside, paths[..., 1], 0)
     on_obstacle = inside & blocked[rr, cc]
-    for t, i in zip(*np.nonzero(~inside), strict=True):
-        if add("bounds", int(i), int(t), f"at {_cell(paths[t, i])}, outside the {h}x{w} map"):
+    for t, i in np.argwhere(~inside).tolist():
+        if add("bounds", i, t, f"at {_cell(paths[t, i])}, outside the {h}x{w} map"):
             return ValidationReport(tuple(found), True)
-    for t, i in zip(*np.nonzero(on_obstacle), strict=True):
-        if add("obstacle", int(i), int(t), f"on obstacle cell {_cell(paths[t, i])}"):
+    for t, i in np.argwhere(on_obstacle).tolist():
+        if add("obstacle", i, t, f"on obstacle cell {_cell(paths[t, i])}"):
             return ValidationReport(tuple(found), True)
 
     step = np.abs(np.diff(paths, axis=0)).sum(axis=-1)  # (T, N) Manhattan length of each move
-    for t, i in zip(*np.nonzero(step > 1), strict=True):
+    for t, i in np.argwhere(step > 1).tolist():
         msg = f"jumps from {_cell(paths[t, i])} to {_cell(paths[t + 1, i])} (t={t}->{t + 1})"
-        if add("move", int(i), int(t), msg):
+        if add("move", i, t, msg):
             return ValidationReport(tuple(found), True)
 
     # Cell ids that stay distinct even off the map (a path may be wrong in several ways).
@@ -139,10 +139,8 @@ def validate_solution(
                         return ValidationReport(tuple(found), True)
 
     last = paths.shape[0] - 1
-    for i in np.flatnonzero((paths[-1] != goals).any(axis=1)):
-        if add(
-            "goal", int(i), last, f"ends at {_cell(paths[-1, i])}, not its goal {_cell(goals[i])}"
-        ):
+    for i in np.flatnonzero((paths[-1] != goals).any(axis=1)).tolist():
+        if add("goal", i, last, f"ends at {_cell(paths[-1, i])}, not its goal {_cell(goals[i])}"):
             return ValidationReport(tuple(found), True)
     return ValidationReport(tuple(found))
 

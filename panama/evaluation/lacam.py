@@ -178,9 +178,10 @@ class LaCAMSearch:
 
     def search(self, deadline: float, t_start: float, max_nodes: int | None) -> bool:
         """Run until deadline; True if the search space was exhausted (optimal or infeasible)."""
-        p, rng, ws, open_ = self.p, self.rng, self.ws, self.open
+        rng, open_ = self.rng, self.open
+        g, ws = self.p.kernel_args, self.ws.arrays  # kernel arguments, built once
         open_.append(self.root)
-        n = p.num_agents
+        n = self.p.num_agents
         while open_:
             if time.perf_counter() > deadline:
                 return False
@@ -212,22 +213,7 @@ class LaCAMSearch:
             while low[1] != -1:
                 q_to[low[1]] = low[2]
                 low = low[0]
-            if not set_new_config(
-                node.config,
-                q_to,
-                node.order,
-                p.nbr,
-                p.deg,
-                p.dist,
-                p.goal,
-                p.tb_base,
-                p.tb_scale,
-                self.swap,
-                ws.occ,
-                ws.cand,
-                ws.aws,
-                ws.rng,
-            ):
+            if not set_new_config(node.config, q_to, node.order, g, ws, self.swap):
                 continue
             known = self.explored.get(q_to.tobytes())
             if known is not None:

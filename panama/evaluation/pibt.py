@@ -42,6 +42,13 @@ class Problem:
     def num_agents(self) -> int:
         return int(self.start.shape[0])
 
+    @property
+    def kernel_args(
+        self,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """The kernels' ``g`` argument: (nbr, deg, dist, goal, tb_base, tb_scale)."""
+        return (self.nbr, self.deg, self.dist, self.goal, self.tb_base, self.tb_scale)
+
     def to_cells(self, configs: np.ndarray) -> np.ndarray:
         """(..., N) int32 vertices -> (..., N, 2) int64 (row, col)."""
         configs = configs.astype(np.int64)
@@ -81,17 +88,8 @@ def prepare(
     else:
         s = np.clip(np.asarray(sinr, dtype=np.float64).reshape(h * w), 0.0, 1.0)
         tb_base, tb_scale = NET_TIE_WEIGHT * (1.0 - s), 0.999 - NET_TIE_WEIGHT
-    return Problem(
-        w,
-        nbr,
-        deg,
-        np.ascontiguousarray(dist),
-        start,
-        goal,
-        np.ascontiguousarray(tb_base),
-        float(tb_scale),
-        reachable,
-    )
+    dist, tb_base = np.ascontiguousarray(dist), np.ascontiguousarray(tb_base)
+    return Problem(w, nbr, deg, dist, start, goal, tb_base, float(tb_scale), reachable)
 
 
 @numba.njit(cache=True)
@@ -122,6 +120,11 @@ class Workspace:
         mixed = (int(seed) * 0x9E3779B97F4A7C15 + 0x2545F4914F6CDD1D) % (1 << 64)
         self.rng = np.array([mixed or 1], dtype=np.uint64)  # xorshift64* state
 
+    @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The kernels' ``ws`` argument: (occ, cand, aws, rng)."""
+        return (self.occ, self.cand, self.aws, self.rng)
+
 
 @numba.njit(cache=True)
 def _rand(rng: np.ndarray) -> float:
@@ -134,61 +137,59 @@ def _rand(rng: np.ndarray) -> float:
 
 
 @numba.njit(cache=True)
-def _blocks_pull(u, v_pusher, deg, occ_now, goal):
-    """A cell cannot take part in a pull: it is where we came from, or a goal-holding dead end."""
-    a = occ_now[u]
-    return u == v_pusher or (deg[u] == 1 and a != -1 and goal[a] == u)
+def _pull_through(vp, vl, nbr, deg, goal, occ_now):
+    """Cells a pull from vp into vl can continue to: count and the last one (-1 if none).
+
+    Excluded are vp itself and dead ends held by an agent resting on its goal.
+    """
+    n, nxt = 0, -1
+    for k in range(deg[vl]):
+        u = nbr[vl, k]
+        a = occ_now[u]
+        if not (u == vp or (deg[u] == 1 and a != -1 and goal[a] == u)):
+            n += 1
+            nxt = u
+    return n, nxt
 
 
 @numba.njit(cache=True)
-def _swap_required(pusher, puller, vp, vl, nbr, deg, dist, goal, occ_now):
+def _swap_required(pusher, puller, vp, vl, g, occ_now):
+    """lacam3's is_swap_required: the two agents face each other in a corridor."""
+    nbr, deg, dist, goal = g[0], g[1], g[2], g[3]
     while dist[pusher, vl] < dist[pusher, vp]:
-        n = deg[vl]
-        tmp = -1
-        for k in range(deg[vl]):
-            u = nbr[vl, k]
-            if _blocks_pull(u, vp, deg, occ_now, goal):
-                n -= 1
-            else:
-                tmp = u
+        n, nxt = _pull_through(vp, vl, nbr, deg, goal, occ_now)
         if n >= 2:
             return False  # there is room to let the pusher pass
         if n <= 0:
             break
-        vp, vl = vl, tmp
+        vp, vl = vl, nxt
     return dist[puller, vp] < dist[puller, vl] and (
         dist[pusher, vp] == 0 or dist[pusher, vl] < dist[pusher, vp]
     )
 
 
 @numba.njit(cache=True)
-def _swap_possible(vp0, vl0, nbr, deg, goal, occ_now):
+def _swap_possible(vp0, vl0, g, occ_now):
+    """lacam3's is_swap_possible: pulling along the corridor reaches a branching cell."""
+    nbr, deg, goal = g[0], g[1], g[3]
     vp, vl = vp0, vl0
     for _ in range(nbr.shape[0]):  # bound: a pull can walk around a ring that avoids vp0
         if vl == vp0:
             return False
-        n = deg[vl]
-        tmp = -1
-        for k in range(deg[vl]):
-            u = nbr[vl, k]
-            if _blocks_pull(u, vp, deg, occ_now, goal):
-                n -= 1
-            else:
-                tmp = u
+        n, nxt = _pull_through(vp, vl, nbr, deg, goal, occ_now)
         if n >= 2:
             return True
         if n <= 0:
             return False
-        vp, vl = vl, tmp
+        vp, vl = vl, nxt
     return False
 
 
 @numba.njit(cache=True)
-def _prepare_agent(
-    i, q_from, q_to, nbr, deg, dist, goal, tb_base, tb_scale, swap, occ, cand, aws, rng
-):
+def _prepare_agent(i, q_from, q_to, g, ws, swap):
     """Sort agent i's candidates (neighbours + stay) and decide whether to emulate a swap."""
-    occ_now = occ[0]
+    nbr, deg, dist, tb_base, tb_scale = g[0], g[1], g[2], g[4], g[5]
+    occ_now, cand, aws, rng = ws[0][0], ws[1], ws[2], ws[3]
     v = q_from[i]
     m = deg[v]
     keys = np.empty(5)
@@ -202,20 +203,17 @@ def _prepare_agent(
             pos -= 1
         keys[pos] = key
         cand[i, pos] = u
-    aws[0, i] = m + 1
-    aws[1, i] = 0
-    aws[2, i] = -1
+    aws[0, i], aws[1, i], aws[2, i] = m + 1, 0, -1
     if not swap:
         return
-    best = cand[i, 0]
-    sw = -1
+    best, sw = cand[i, 0], -1
     j = occ_now[best]
     if (
         j != -1
         and j != i
         and q_to[j] == -1
-        and _swap_required(i, j, v, q_from[j], nbr, deg, dist, goal, occ_now)
-        and _swap_possible(q_from[j], v, nbr, deg, goal, occ_now)
+        and _swap_required(i, j, v, q_from[j], g, occ_now)
+        and _swap_possible(q_from[j], v, g, occ_now)
     ):
         sw = j
     elif best != v:  # "clear" operation, cf. push and swap
@@ -224,8 +222,8 @@ def _prepare_agent(
             if (
                 a != -1
                 and best != q_from[a]
-                and _swap_required(a, i, v, best, nbr, deg, dist, goal, occ_now)
-                and _swap_possible(best, v, nbr, deg, goal, occ_now)
+                and _swap_required(a, i, v, best, g, occ_now)
+                and _swap_possible(best, v, g, occ_now)
             ):
                 sw = a
                 break
@@ -237,6 +235,7 @@ def _prepare_agent(
 
 @numba.njit(cache=True)
 def _finish_success(i, q_from, q_to, occ, aws, swap):
+    """After i secured its first choice, pull the swap partner into i's old cell if free."""
     sw = aws[2, i]
     if swap and aws[1, i] == 0 and sw != -1 and q_to[sw] == -1 and occ[1, q_from[i]] == -1:
         occ[1, q_from[i]] = sw
@@ -244,12 +243,11 @@ def _finish_success(i, q_from, q_to, occ, aws, swap):
 
 
 @numba.njit(cache=True)
-def _pibt(i0, q_from, q_to, nbr, deg, dist, goal, tb_base, tb_scale, swap, occ, cand, aws, rng):
+def _pibt(i0, q_from, q_to, g, ws, swap):
     """funcPIBT(i0) with the recursion unrolled onto ``aws[3]``; True if i0 secured a cell."""
+    occ, cand, aws = ws[0], ws[1], ws[2]
     occ_now, occ_next, stack = occ[0], occ[1], aws[3]
-    _prepare_agent(
-        i0, q_from, q_to, nbr, deg, dist, goal, tb_base, tb_scale, swap, occ, cand, aws, rng
-    )
+    _prepare_agent(i0, q_from, q_to, g, ws, swap)
     stack[0] = i0
     sp = 1
     ret = -1  # result of the frame just popped: -1 none, 0 failed, 1 succeeded
@@ -275,22 +273,7 @@ def _pibt(i0, q_from, q_to, nbr, deg, dist, goal, tb_base, tb_scale, swap, occ, 
             occ_next[u] = i
             q_to[i] = u
             if j != -1 and u != q_from[i] and q_to[j] == -1:  # priority inheritance
-                _prepare_agent(
-                    j,
-                    q_from,
-                    q_to,
-                    nbr,
-                    deg,
-                    dist,
-                    goal,
-                    tb_base,
-                    tb_scale,
-                    swap,
-                    occ,
-                    cand,
-                    aws,
-                    rng,
-                )
+                _prepare_agent(j, q_from, q_to, g, ws, swap)
                 stack[sp] = j
                 sp += 1
                 pushed = True
@@ -310,16 +293,15 @@ def _pibt(i0, q_from, q_to, nbr, deg, dist, goal, tb_base, tb_scale, swap, occ, 
 
 
 @numba.njit(cache=True)
-def set_new_config(
-    q_from, q_to, order, nbr, deg, dist, goal, tb_base, tb_scale, swap, occ, cand, aws, rng
-):
+def set_new_config(q_from, q_to, order, g, ws, swap):
     """Fill the -1 entries of ``q_to`` (N,) int32 by PIBT in ``order``; False if it failed.
 
-    Entries already set in ``q_to`` are constraints (LaCAM's low-level nodes); a constraint set
-    with a vertex or swap conflict, or an agent that cannot secure any cell, fails the call.
+    ``g`` is :attr:`Problem.kernel_args`, ``ws`` :attr:`Workspace.arrays`. Entries already set
+    in ``q_to`` are constraints (LaCAM's low-level nodes); a constraint set with a vertex or swap
+    conflict, or an agent that cannot secure any cell, fails the call.
     """
     n = q_from.shape[0]
-    occ_now, occ_next = occ[0], occ[1]
+    occ_now, occ_next = ws[0][0], ws[0][1]
     for i in range(n):
         occ_now[q_from[i]] = i
     ok = True
@@ -334,9 +316,7 @@ def set_new_config(
         occ_next[v] = i
     if ok:
         for i in order:
-            if q_to[i] == -1 and not _pibt(
-                i, q_from, q_to, nbr, deg, dist, goal, tb_base, tb_scale, swap, occ, cand, aws, rng
-            ):
+            if q_to[i] == -1 and not _pibt(i, q_from, q_to, g, ws, swap):
                 ok = False
                 break
     for i in range(n):
@@ -369,38 +349,14 @@ def update_priorities(q, prio, dist):
 
 
 @numba.njit(cache=True)
-def _rollout(
-    configs, t0, t1, prio, nbr, deg, dist, goal, tb_base, tb_scale, swap, occ, cand, aws, rng
-):
+def _rollout(configs, t0, t1, prio, g, ws, swap):
     """Run PIBT from configs[t0] until everyone is on its goal or t1; returns the last t."""
+    dist, goal = g[2], g[3]
     n = configs.shape[1]
     t = t0
-    while t < t1:
-        done = True
-        for i in range(n):
-            if configs[t, i] != goal[i]:
-                done = False
-                break
-        if done:
-            break
-        order = np.argsort(-prio, kind="mergesort")
+    while t < t1 and not (configs[t] == goal).all():
         q_to = np.full(n, -1, dtype=np.int32)
-        set_new_config(
-            configs[t],
-            q_to,
-            order,
-            nbr,
-            deg,
-            dist,
-            goal,
-            tb_base,
-            tb_scale,
-            swap,
-            occ,
-            cand,
-            aws,
-            rng,
-        )
+        set_new_config(configs[t], q_to, np.argsort(-prio, kind="mergesort"), g, ws, swap)
         configs[t + 1] = q_to
         prio[:] = update_priorities(q_to, prio, dist)
         t += 1
@@ -418,27 +374,12 @@ def run_pibt(
     prio = init_priorities(problem.start, problem.dist, problem.nbr.shape[0])
     t = 0
     while t < max_steps and time.perf_counter() < deadline:
-        t_next = _rollout(
-            configs,
-            t,
-            min(t + 64, max_steps),
-            prio,
-            problem.nbr,
-            problem.deg,
-            problem.dist,
-            problem.goal,
-            problem.tb_base,
-            problem.tb_scale,
-            swap,
-            ws.occ,
-            ws.cand,
-            ws.aws,
-            ws.rng,
-        )
-        if t_next < min(t + 64, max_steps):
-            t = t_next
-            break
+        t_end = min(t + 64, max_steps)
+        t_next = _rollout(configs, t, t_end, prio, problem.kernel_args, ws.arrays, swap)
+        done = t_next < t_end
         t = t_next
+        if done:
+            break
     configs = configs[: t + 1]
     return configs, bool((configs[-1] == problem.goal).all())
 
