@@ -135,6 +135,7 @@ class LaCAMSearch:
         self.open: list[HNode] = []  # the DFS stack, top = end
         self.goal_node: HNode | None = None
         self.iterations = 0
+        self.hit_node_limit = False
         self.first_solution_at: float | None = None
         self.first_cost: int | None = None
         self.first_configs: np.ndarray | None = None  # (T+1, N) int32 first solution
@@ -186,6 +187,7 @@ class LaCAMSearch:
             if time.perf_counter() > deadline:
                 return False
             if max_nodes is not None and len(self.explored) >= max_nodes:
+                self.hit_node_limit = True
                 return False
             self.iterations += 1
             node = open_[-1]
@@ -326,7 +328,8 @@ def plan_lacam(
     solved = configs is not None
     if configs is None:
         configs = problem.start[None]
-        info["reason"] = "proven infeasible" if exhausted else "time limit"
+        limit = "node limit" if search.hit_node_limit else "time limit"
+        info["reason"] = "proven infeasible" if exhausted else limit
     elif max_steps is not None and len(configs) - 1 > max_steps:
         solved = False
         info["reason"] = f"makespan {len(configs) - 1} exceeds max_steps {max_steps}"

@@ -136,6 +136,13 @@ def test_time_limit_is_honoured():
     assert res.info["cost"] <= res.info["first_cost"]  # the anytime phase never gets worse
 
 
+def test_node_limit():
+    grid = GridMap(np.zeros((6, 6), dtype=bool))
+    starts, goals = sample_instance(grid, 12, np.random.default_rng(0))
+    res = plan_lacam(grid, starts, goals, time_limit_s=10.0, max_nodes=3)
+    assert not res.solved and res.info["reason"] == "node limit" and res.expanded == 3
+
+
 def test_network_aware_variant_keeps_the_optimum():
     sinr = np.random.default_rng(0).random(POCKET.shape)
     res = plan_lacam_net(POCKET, SWAP_STARTS, SWAP_GOALS, sinr=sinr, time_limit_s=10.0)
