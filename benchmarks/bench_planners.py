@@ -24,7 +24,7 @@ from panama.evaluation.lacam import plan_lacam
 from panama.evaluation.lacam import warmup as warm_lacam
 from panama.evaluation.pibt import plan_pibt
 from panama.evaluation.pibt import warmup as warm_pibt
-from panama.maps import MapFormatError, Scenario, load_map, load_scenario, parse_scenario_text
+from panama.maps import load_map, load_scenario
 
 MOVINGAI = Path(
     os.environ.get(
@@ -46,20 +46,11 @@ HEADER = (
 PLANNERS = ("pibt", "pibt+swap", "lacam*")
 
 
-def read_scenario(path: Path) -> Scenario:
-    """load_scenario, tolerating the repeated 'version 1' header of shared even-3..25 files."""
-    try:
-        return load_scenario(path)
-    except MapFormatError:
-        lines = path.read_text().splitlines()
-        body = [ln for ln in lines[1:] if not ln.lower().startswith("version")]
-        return parse_scenario_text("\n".join([lines[0], *body]), source=path)
-
 
 def run_instance(
     label: str, n: int, time_limit: float, pibt_steps: int, planners: list[str]
 ) -> list[str]:
-    scen = read_scenario(MOVINGAI / "scen" / SCENARIOS[label]).first(n)
+    scen = load_scenario(MOVINGAI / "scen" / SCENARIOS[label]).first(n)
     grid = load_map(MOVINGAI / "maps" / scen.map_name)
     starts, goals = scen.starts, scen.goals
     bound = plan_independent(grid, starts, goals).info

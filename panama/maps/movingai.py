@@ -167,7 +167,8 @@ def parse_scenario_text(text: str, source: str | Path = "<string>") -> Scenario:
         raise MapFormatError(source, 1, "expected a 'version 1' first line")
     rows: list[tuple[int, str, int, int, int, int, int, int, float]] = []
     for lineno, line in enumerate(lines[1:], start=2):
-        if not line.strip():
+        # Some published copies repeat the version line; it carries no task.
+        if not line.strip() or line.lower().startswith("version"):
             continue
         parts = line.split("\t") if "\t" in line else line.split()
         if len(parts) != 9:

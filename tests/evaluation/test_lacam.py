@@ -14,12 +14,10 @@ from panama.evaluation.independent import plan_independent
 from panama.evaluation.lacam import plan_lacam, plan_lacam_net, warmup
 from panama.maps import (
     GridMap,
-    MapFormatError,
     largest_component,
     load_map,
     load_scenario,
     parse_ascii,
-    parse_scenario_text,
     sample_instance,
 )
 
@@ -204,15 +202,6 @@ def test_movingai_instance(movingai_dir, scen, map_name, n):
     assert sum_of_costs(res.paths, inst.goals) >= bound["lower_bound_soc"]
 
 
-def read_scenario(path):
-    """load_scenario, tolerating the repeated 'version 1' header of shared even-3..25 files."""
-    try:
-        return load_scenario(path)
-    except MapFormatError:
-        lines = path.read_text().splitlines()
-        body = [ln for ln in lines[1:] if not ln.lower().startswith("version")]
-        return parse_scenario_text("\n".join([lines[0], *body]), source=path)
-
 
 @pytest.mark.slow
 @pytest.mark.parametrize("n", [8, 16, 32, 64, 128, 256])
@@ -226,7 +215,7 @@ def read_scenario(path):
     ],
 )
 def test_required_instances_within_30s(movingai_dir, scen, n):
-    inst = read_scenario(movingai_dir / "scen" / scen).first(n)
+    inst = load_scenario(movingai_dir / "scen" / scen).first(n)
     grid = load_map(movingai_dir / "maps" / inst.map_name)
     res = plan_lacam(grid, inst.starts, inst.goals, time_limit_s=30.0, seed=0, anytime=False)
     assert res.solved and res.first_solution_s < 30.0

@@ -138,3 +138,8 @@ def test_ascii_and_grid_basics():
         parse_ascii("...\n..")
     with pytest.raises(ValueError):
         grid.blocked[0, 0] = True  # read-only
+
+
+def test_repeated_version_line_is_tolerated():
+    scen = parse_scenario_text("version 1\n" + SCEN_TEXT)
+    assert scen.num_agents == 2
