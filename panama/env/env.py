@@ -236,7 +236,7 @@ class PanamaEnv(EnvBase):
         fields = [FIELD_STORE.lookup(self._pool[int(m)], g) for m, g in zip(map_ids, goals,
                                                                            strict=True)]
         dist = torch.stack([f[0] for f in fields]).to(dev)  # (R, N, H*W) int32
-        succ = torch.stack([f[1] for f in fields]).to(dev)  # (R, N, H*W) int64
+        succ = torch.stack([f[1] for f in fields]).to(dev)  # (R, N, H*W) int32
         st = torch.as_tensor(starts, dtype=torch.int64, device=dev)
         gl = torch.as_tensor(goals, dtype=torch.int64, device=dev)
         cell, goal = st[..., 0] * w + st[..., 1], gl[..., 0] * w + gl[..., 1]  # (R, N)

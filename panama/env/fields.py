@@ -27,7 +27,7 @@ def successor_tables(fields: np.ndarray) -> np.ndarray:
         fields: (A, H, W) int32 BFS distances, -1 on blocked / unreachable cells.
 
     Returns:
-        (A, H*W) int64 flat successor cell; a cell is its own successor on the goal and where
+        (A, H*W) int32 flat successor cell; a cell is its own successor on the goal and where
         the goal is unreachable (the path stays put, as in ``next_cells``).
     """
     a, h, w = fields.shape
@@ -40,13 +40,13 @@ def successor_tables(fields: np.ndarray) -> np.ndarray:
         take = ~done & (nb == fields - 1)
         succ[take] = np.broadcast_to(flat + (dr * w + dc), (a, h, w))[take]
         done |= take
-    return succ.reshape(a, h * w)
+    return succ.reshape(a, h * w).astype(np.int32)
 
 
 class FieldStore:
     """Process-wide LRU of (distance, successor) tables keyed by (map hash, goal cell).
 
-    Values are CPU tensors: dist (H*W,) int32 and succ (H*W,) int64.
+    Values are CPU tensors: dist (H*W,) int32 and succ (H*W,) int32.
     """
 
     def __init__(self, max_bytes: int = 512 * 2**20) -> None:
@@ -59,7 +59,7 @@ class FieldStore:
         return len(self._data)
 
     def lookup(self, grid: GridMap, goals: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
-        """(A, 2) int goals on ``grid`` -> dist (A, H*W) int32, succ (A, H*W) int64 (CPU)."""
+        """(A, 2) int goals on ``grid`` -> dist (A, H*W) int32, succ (A, H*W) int32 (CPU)."""
         goals = np.asarray(goals, dtype=np.int64).reshape(-1, 2)
         key = grid.content_hash
         cells = (goals[:, 0] * grid.width + goals[:, 1]).tolist()
@@ -102,19 +102,19 @@ def planned_cells(succ: torch.Tensor, cell: torch.Tensor, k: int) -> torch.Tenso
     """Next ``k`` cells of each agent's planned path.
 
     Args:
-        succ: (B, N, H*W) int64 successor tables of each agent's goal.
+        succ: (B, N, H*W) int32 successor tables of each agent's goal.
         cell: (B, N) int64 current flat cells.
         k: number of steps.
 
     Returns:
         (B, N, k) int64 flat cells, padded with the goal once it is reached.
     """
-    out = []
+    out = torch.empty(*cell.shape, k, dtype=torch.int64, device=cell.device)
     cur = cell.unsqueeze(-1)  # (B, N, 1)
-    for _ in range(k):
-        cur = succ.gather(2, cur)
-        out.append(cur)
-    return torch.cat(out, dim=-1)
+    for j in range(k):
+        cur = succ.gather(2, cur).to(torch.int64)
+        out[..., j : j + 1] = cur
+    return out
 
 
 __all__ = ["FIELD_STORE", "FieldStore", "planned_cells", "successor_tables"]

@@ -225,9 +225,8 @@ class Observer:
         torch.index_select(rows_view, 0, index.view(-1), out=spatial.view(-1, v))
         spatial[:, :, 1, r, r] = 0.0  # "other agents": not the observer itself
         if self.exact_by_rank:
-            # rank - min_rank >= 1  <=>  a higher-priority agent's path covers the cell
-            ch2 = spatial[:, :, 2]
-            ch2.add_(rank.to(torch.float32)[..., None, None]).clamp_(0.0, 1.0)
+            # -min_rank > 0.5 - rank  <=>  a higher-priority agent's path covers the cell
+            spatial[:, :, 2].gt_((0.5 - rank.to(torch.float32))[..., None, None])
         else:
             spatial[:, :, 2].zero_()
             self._mark_pairwise(spatial[:, :, 2], cell, plan, rank)

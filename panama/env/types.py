@@ -18,7 +18,7 @@ class EnvState:
         map_id: (B,) int64 index into the map pool.
         free: (B, H*W) bool passable cells of each env's map.
         dist: (B, N, H*W) int32 BFS distance to each agent's goal.
-        succ: (B, N, H*W) int64 greedy successor cell toward each agent's goal.
+        succ: (B, N, H*W) int32 greedy successor cell toward each agent's goal.
         tiebreak: (B, N) int64 per-episode random permutation (smaller = wins ties).
         rank: (B, N) int64 priority of the current state, 0 = highest.
         plan: (B, N, K) int64 next K = max(k, m) planned cells.
@@ -65,7 +65,8 @@ class EnvState:
 
         return cls(
             cell=z(b, n), goal=z(b, n), map_id=z(b), free=z(b, cells, dtype=torch.bool),
-            dist=z(b, n, cells, dtype=torch.int32), succ=z(b, n, cells), tiebreak=z(b, n),
+            dist=z(b, n, cells, dtype=torch.int32), succ=z(b, n, cells, dtype=torch.int32),
+            tiebreak=z(b, n),
             rank=z(b, n), plan=z(b, n, plan_len), d=z(b, n), on_goal=z(b, n, dtype=torch.bool),
             reached=z(b, n, dtype=torch.bool), arrival=z(b, n), t=z(b), collisions=z(b),
             path_conflicts=z(b), sinr_sum=z(b, dtype=torch.float64),

@@ -1,0 +1,145 @@
+"""Env throughput: PanamaEnv agent-steps/s vs POGEMA 1.4.0 on the same maps and agent counts.
+
+Random actions, observations built every step, one process, torch.set_num_threads(1). PanamaEnv
+steps B envs at once (B per agent count below, or --batch); POGEMA steps one env (15x15 view,
+obs_radius=7, its default "priority" collision system, on_target="nothing" so every agent keeps
+acting as in PanamaEnv). Both run the same .map file (the MovingAI map, or the generated
+instance written to a temporary file) with no episode reset inside the timed loop. Each number
+is the best of --repeats runs (the machine may be shared).
+
+POGEMA runs as a subprocess in its own venv, benchmarks/.venv-pogema, created on first use with
+`python3 -m venv` + `pip install pogema==1.4.0` (pogema 1.4.0 pins gymnasium 0.28.1 and
+numpy<=1.26.4, which is why it cannot share panama's venv).
+
+"GB/s" is the observation bytes PanamaEnv writes: (4*V*V + 3 + 2k) float32 per agent-step.
+
+    .venv/bin/python benchmarks/bench_env.py                # full table
+    .venv/bin/python benchmarks/bench_env.py --agents 64 --no-pogema
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from panama.env import EnvConfig, PanamaEnv  # noqa: E402
+from panama.maps import make_map, save_map  # noqa: E402
+
+POGEMA_VENV = REPO / "benchmarks" / ".venv-pogema"
+POGEMA_PEER = REPO / "benchmarks" / "pogema_peer.py"
+DEFAULT_MAPS = ("random-32-32-10", "warehouse-10-20-10-2-1")
+# envs per PanamaEnv instance by agent count (about 1-4k agents per step)
+DEFAULT_BATCH = {8: 128, 64: 16, 256: 4}
+
+
+def movingai_dir() -> Path:
+    env = os.environ.get("PANAMA_MOVINGAI_DIR")
+    return Path(env) if env else REPO.parent / "shared" / "movingai"
+
+
+def map_file(name: str, tmp: Path) -> Path:
+    """The MovingAI file if present, else the generated instance saved as a .map."""
+    cand = movingai_dir() / "maps" / f"{name}.map"
+    if cand.is_file():
+        return cand
+    out = tmp / f"{name}.map"
+    save_map(make_map(name, seed=0), out)
+    return out
+
+
+def ensure_pogema_venv() -> Path:
+    python = POGEMA_VENV / "bin" / "python"
+    if not python.exists():
+        print(f"creating {POGEMA_VENV} (pip install pogema==1.4.0) ...", flush=True)
+        subprocess.run([sys.executable if sys.platform == "win32" else "python3", "-m", "venv",
+                        str(POGEMA_VENV)], check=True)
+        subprocess.run([str(python), "-m", "pip", "install", "-q", "pogema==1.4.0"], check=True)
+    return python
+
+
+def bench_panama(path: Path, agents: int, batch: int, steps: int, repeats: int,
+                 raw: bool = False) -> float:
+    """Best agent-steps/s of ``env.step`` (TorchRL API) or of the raw ``env._step``."""
+    cfg = EnvConfig(map=str(path), num_agents=agents, max_steps=10**9)
+    env = PanamaEnv(cfg, batch_size=[batch], seed=0)
+    td = env.reset()
+    gen = torch.Generator().manual_seed(0)
+    actions = [torch.randint(0, 5, (batch, agents), generator=gen) for _ in range(32)]
+    shape = (batch, agents)
+
+    def run(n: int) -> None:
+        nonlocal td
+        for i in range(n):
+            if raw:
+                env._step(TensorDict({"agents": TensorDict({"action": actions[i % 32]},
+                                                           batch_size=shape)}, batch_size=[batch]))
+            else:
+                td["agents", "action"] = actions[i % 32]
+                td = env.step(td)["next"]
+
+    run(10)  # warm-up
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run(steps)
+        best = max(best, steps * batch * agents / (time.perf_counter() - t0))
+    return best
+
+
+def bench_pogema(python: Path, path: Path, agents: int, steps: int, repeats: int) -> float:
+    out = subprocess.run([str(python), str(POGEMA_PEER), "--map-file", str(path), "--agents",
+                          str(agents), "--steps", str(steps), "--repeats", str(repeats)],
+                         check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])["agent_steps_per_s"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--maps", nargs="+", default=list(DEFAULT_MAPS))
+    parser.add_argument("--agents", type=int, nargs="+", default=[8, 64, 256])
+    parser.add_argument("--batch", type=int, nargs="+", default=None,
+                        help="PanamaEnv batch sizes to try (default: per agent count)")
+    parser.add_argument("--steps", type=int, default=200)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--no-pogema", action="store_true")
+    parser.add_argument("--raw", action="store_true", help="also time env._step directly")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    cfg = EnvConfig()
+    obs_bytes = 4 * (4 * cfg.view_size**2 + cfg.vector_size)
+    python = None if args.no_pogema else ensure_pogema_venv()
+    header = f"{'map':24s} {'N':>4s} {'B':>4s} {'panama/s':>10s} {'GB/s':>6s}"
+    header += f" {'raw/s':>10s}" if args.raw else ""
+    header += "" if args.no_pogema else f" {'pogema/s':>10s} {'ratio':>6s}"
+    print(header)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.maps:
+            path = map_file(name, Path(tmp))
+            for n in args.agents:
+                peer = None if python is None else bench_pogema(python, path, n, args.steps,
+                                                                args.repeats)
+                for b in args.batch or [DEFAULT_BATCH.get(n, max(1, 2048 // n))]:
+                    ours = bench_panama(path, n, b, args.steps, args.repeats)
+                    line = f"{name:24s} {n:4d} {b:4d} {ours:10.0f} {ours * obs_bytes / 1e9:6.2f}"
+                    if args.raw:
+                        line += f" {bench_panama(path, n, b, args.steps, args.repeats, True):10.0f}"
+                    if peer is not None:
+                        line += f" {peer:10.0f} {ours / peer:6.1f}"
+                    print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main()
