@@ -10,10 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:  # panama.wireless is imported lazily, only when the network is on
-    from panama.wireless.config import WirelessConfig
+from typing import Any
 
 
 def _number(owner: str, name: str, value: Any) -> float:
@@ -83,7 +80,8 @@ class EnvConfig:
         starts / goals: explicit (row, col) starts and goals, used every episode (on the first
             pool map); both or neither.
         network: turn D-Net on (SINR channel, network reward, link metrics).
-        wireless: D-Net parameters; ``None`` = ``panama.wireless.WirelessConfig()`` defaults.
+        wireless: D-Net parameters (a ``WirelessConfig`` or a dict of its fields); ``None`` =
+            ``panama.wireless.WirelessConfig()`` with the map family's default deployment.
         reward: reward weights.
         seed: default seed (pool generation and episode sampling); ``env.set_seed`` overrides.
         field_cache_mb: bound of the process-wide cache of distance fields and successor tables.
@@ -102,7 +100,9 @@ class EnvConfig:
     starts: list[list[int]] | None = None
     goals: list[list[int]] | None = None
     network: bool = False
-    wireless: WirelessConfig | None = None
+    # a panama.wireless.WirelessConfig or a dict of its fields; typed Any so that Hydra/OmegaConf
+    # need not import D-Net (it is imported lazily, only when the network is on)
+    wireless: Any = None
     reward: RewardConfig = field(default_factory=RewardConfig)
     seed: int = 0
     field_cache_mb: int = 512
@@ -133,6 +133,9 @@ class EnvConfig:
             from panama.wireless.config import WirelessConfig
 
             self.wireless = WirelessConfig(**self.wireless)
+        elif self.wireless is not None and not hasattr(self.wireless, "cache_key"):
+            raise ValueError(f"{owner}.wireless must be a WirelessConfig, a dict or None, got "
+                             f"{type(self.wireless)}")
         if (self.starts is None) != (self.goals is None):
             raise ValueError(f"{owner}.starts and {owner}.goals must be given together")
         if self.starts is not None:

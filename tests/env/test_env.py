@@ -244,3 +244,26 @@ def test_real_dnet_network_on():
     assert exposed.shape == (1, 16, 16) and exposed.min() >= 0 and exposed.max() <= 1
     td = env.rollout(3)
     assert td["next", "agents", "info", "sinr_db"].shape == (2, 3, 3)
+
+
+def test_config_is_an_omegaconf_structured_config():
+    omegaconf = pytest.importorskip("omegaconf")
+    base = omegaconf.OmegaConf.structured(EnvConfig)
+    merged = omegaconf.OmegaConf.merge(base, {"num_agents": 4, "reward": {"goal": 3.0},
+                                              "map": "room-32-32-4"})
+    cfg = omegaconf.OmegaConf.to_object(merged)
+    assert isinstance(cfg, EnvConfig) and cfg.num_agents == 4 and cfg.reward.goal == 3.0
+    with pytest.raises(ValueError, match="wireless"):
+        EnvConfig(wireless=3)
+
+
+def test_torchrl_collector_runs_with_partial_resets():
+    from torchrl.collectors import Collector
+
+    factory = functools.partial(make_env, EnvConfig(num_agents=3, max_steps=5), batch_size=[4])
+    collector = Collector(factory, policy=None, frames_per_batch=48, total_frames=96)
+    batches = list(collector)
+    collector.shutdown()
+    assert len(batches) == 2 and batches[0].batch_size == (4, 12)
+    lengths = batches[0]["next", "episode", "length"][..., 0]
+    assert lengths.max() == 5 and (lengths[:, 5] == 1).all()  # auto-reset after truncation
