@@ -3,12 +3,14 @@
 Usage:
     python benchmarks/bench_planners.py                      # all maps, N = 8..256, 10 s LaCAM*
     python benchmarks/bench_planners.py --time-limit 30 --ns 64 128 --maps warehouse-even-1
+    python benchmarks/bench_planners.py --planners pibt pibt_swap pibt_net   # registry names
 
 Prints a Markdown table (one row per instance and planner). SoC is the standard sum of costs
 (last arrival per agent), SoL LaCAM*'s objective (sum of loss); LB is the collision-free lower
 bound of independent shortest paths; "first" columns are LaCAM*'s first solution, the others its
-best plan at the time limit. Each plan is re-checked by the independent checker. JIT
-compilation happens before any clock starts. Run single-threaded (the machine is shared).
+best plan at the time limit. ``pibt_net`` sees D-Net's SINR map of the map (wireless seed 0,
+the evaluation's default). Each plan is re-checked by the independent checker. JIT compilation
+happens before any clock starts. Run single-threaded (the machine is shared).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from panama.evaluation.checker import makespan, sum_of_costs, sum_of_loss, valid
 from panama.evaluation.independent import plan_independent
 from panama.evaluation.lacam import plan_lacam
 from panama.evaluation.lacam import warmup as warm_lacam
+from panama.evaluation.links import sinr_map
 from panama.evaluation.pibt import plan_pibt
 from panama.evaluation.pibt import warmup as warm_pibt
 from panama.maps import load_map, load_scenario
@@ -41,10 +44,8 @@ HEADER = (
     "| scenario | N | planner | solved | makespan | SoC | SoL | LB makespan / SoC | first (s) "
     "| first makespan / SoC | total (s) |"
 )
-
-
-PLANNERS = ("pibt", "pibt+swap", "lacam*")
-
+PLANNERS = ("pibt", "pibt_swap", "pibt_net", "lacam*")
+ALIASES = {"pibt+swap": "pibt_swap"}  # the name in earlier tables
 
 
 def run_instance(
@@ -55,11 +56,20 @@ def run_instance(
     starts, goals = scen.starts, scen.goals
     bound = plan_independent(grid, starts, goals).info
     lb = f"{bound['lower_bound_makespan']} / {bound['lower_bound_soc']}"
+    sinr = sinr_map(grid, 0) if "pibt_net" in planners else None
     rows = []
     for name in planners:
         if name.startswith("pibt"):
-            swap = name == "pibt+swap"
-            res = plan_pibt(grid, starts, goals, seed=0, max_steps=pibt_steps, swap=swap)
+            res = plan_pibt(
+                grid,
+                starts,
+                goals,
+                seed=0,
+                max_steps=pibt_steps,
+                swap=name == "pibt_swap",
+                sinr=sinr,
+                network_aware=name == "pibt_net",
+            )
         else:
             res = plan_lacam(grid, starts, goals, seed=0, time_limit_s=time_limit)
         ok = res.solved and validate_solution(grid, starts, goals, res.paths).ok
@@ -88,8 +98,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ns", type=int, nargs="+", default=[8, 16, 32, 64, 128, 256])
     parser.add_argument("--maps", nargs="+", default=list(SCENARIOS), choices=list(SCENARIOS))
     parser.add_argument("--pibt-steps", type=int, default=2000, help="PIBT max_steps")
-    parser.add_argument("--planners", nargs="+", default=["pibt", "lacam*"], choices=PLANNERS)
+    parser.add_argument(
+        "--planners", nargs="+", default=["pibt", "lacam*"], choices=[*PLANNERS, *ALIASES]
+    )
     args = parser.parse_args(argv)
+    args.planners = [ALIASES.get(p, p) for p in args.planners]
     if not (MOVINGAI / "maps").is_dir():
         print(f"MovingAI files not found at {MOVINGAI}", file=sys.stderr)
         return 1

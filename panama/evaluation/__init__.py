@@ -1,13 +1,15 @@
-"""Evaluation: classical MAPF baselines (PIBT, LaCAM*, independent paths), checker, metrics.
+"""Evaluation: classical MAPF baselines (PIBT, LaCAM*, independent paths), checker, metrics,
+and the evaluation runner.
 
 Importing this package is cheap: the numba-backed planners load on first use, either through
-the registry (``get_planner("lacam")``) or as attributes (``panama.evaluation.plan_lacam``).
+the registry (``get_planner("lacam")``) or as attributes (``panama.evaluation.plan_lacam``), and
+so do the runner's entry points (``run_evaluation``, ``EvalConfig``, ``load_paths``, ...).
 """
 
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from panama.evaluation.baselines import (
     Planner,
@@ -29,13 +31,32 @@ from panama.evaluation.checker import (
     validate_solution,
 )
 
+if TYPE_CHECKING:  # what __getattr__ loads on first use, for type checkers and IDEs
+    from panama.evaluation.config import EvalConfig
+    from panama.evaluation.independent import count_conflicts, plan_independent
+    from panama.evaluation.lacam import plan_lacam, plan_lacam_net
+    from panama.evaluation.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap
+    from panama.evaluation.reports import read_csv, summarize
+    from panama.evaluation.runner import EvalRun, run_evaluation
+    from panama.evaluation.solutions import SavedSolution, load_paths, recheck, save_paths
+
 _LAZY = {
     "plan_pibt": "panama.evaluation.pibt",
     "plan_pibt_net": "panama.evaluation.pibt",
+    "plan_pibt_swap": "panama.evaluation.pibt",
     "plan_lacam": "panama.evaluation.lacam",
     "plan_lacam_net": "panama.evaluation.lacam",
     "plan_independent": "panama.evaluation.independent",
     "count_conflicts": "panama.evaluation.independent",
+    "EvalConfig": "panama.evaluation.config",
+    "EvalRun": "panama.evaluation.runner",
+    "run_evaluation": "panama.evaluation.runner",
+    "SavedSolution": "panama.evaluation.solutions",
+    "load_paths": "panama.evaluation.solutions",
+    "save_paths": "panama.evaluation.solutions",
+    "recheck": "panama.evaluation.solutions",
+    "read_csv": "panama.evaluation.reports",
+    "summarize": "panama.evaluation.reports",
 }
 
 
@@ -46,8 +67,11 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
+    "EvalConfig",
+    "EvalRun",
     "PlanResult",
     "Planner",
+    "SavedSolution",
     "ValidationReport",
     "Violation",
     "agent_costs",
@@ -55,6 +79,7 @@ __all__ = [
     "count_conflicts",
     "get_planner",
     "isr",
+    "load_paths",
     "makespan",
     "plan",
     "plan_independent",
@@ -62,9 +87,15 @@ __all__ = [
     "plan_lacam_net",
     "plan_pibt",
     "plan_pibt_net",
+    "plan_pibt_swap",
+    "read_csv",
+    "recheck",
     "register_planner",
+    "run_evaluation",
+    "save_paths",
     "success",
     "sum_of_costs",
     "sum_of_loss",
+    "summarize",
     "validate_solution",
 ]

@@ -70,6 +70,7 @@ class Planner(Protocol):
 _BUILTIN: dict[str, str] = {
     "pibt": "panama.evaluation.pibt:plan_pibt",
     "pibt_net": "panama.evaluation.pibt:plan_pibt_net",
+    "pibt_swap": "panama.evaluation.pibt:plan_pibt_swap",
     "lacam": "panama.evaluation.lacam:plan_lacam",
     "lacam_net": "panama.evaluation.lacam:plan_lacam_net",
     "independent": "panama.evaluation.independent:plan_independent",

@@ -63,8 +63,8 @@ class EvalConfig:
 
     Attributes:
         policy: one policy (shorthand for ``policies=[...]``); both may be given, ``policy`` first.
-        policies: baseline names (``pibt``, ``lacam``, ``independent``, ``random``, ``pibt_net``,
-            ``lacam_net``) or checkpoint paths (anything ending in ``.pt`` or an existing file).
+        policies: baseline names (``pibt``, ``pibt_swap``, ``lacam``, ``independent``, ``random``,
+            ``pibt_net``, ``lacam_net``) or checkpoint paths (``.pt`` or an existing file).
         scenarios: ``.scen`` files and/or folders of them (searched recursively).
         map: the ``.map`` to use when it is not found next to the scenarios.
         scenario_limit: at most this many scenario files per map (``None`` = all), in name order.

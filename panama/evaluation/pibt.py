@@ -1,10 +1,13 @@
 """PIBT (Okumura et al., AIJ 2022): priority inheritance with backtracking, one step at a time.
 
-The compiled configuration generator :func:`set_new_config` is shared with LaCAM*, which calls
-it with some agents' next cells fixed by low-level constraints. It follows lacam3's ``pibt.cpp``:
-candidates (4 neighbours + stay) sorted by distance-to-goal with a random tie-break, priority
-inheritance written as an explicit stack (numba has no cheap recursion), and the optional swap
-technique (Okumura, IJCAI 2023) that lets two agents pass each other in corridors.
+This module prepares instances (:func:`prepare` flattens them into a :class:`Problem`), owns the
+kernels' scratch memory (:class:`Workspace`) and runs the step loop with its clock and step
+limits (:func:`run_pibt`, :func:`plan_pibt`). The compiled configuration generator
+:func:`~panama.evaluation.pibt_kernels.set_new_config`, shared with LaCAM*, lives in
+:mod:`panama.evaluation.pibt_kernels`.
+
+Registry names: ``pibt`` (classic), ``pibt_swap`` (with lacam3's swap technique) and
+``pibt_net`` (classic, with SINR-aware tie-breaking among moves towards the goal).
 """
 
 from __future__ import annotations
@@ -12,15 +15,19 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from panama.evaluation.baselines import PlanResult
+from panama.evaluation.pibt_kernels import (
+    RANDOM_TIE_SCALE,
+    init_priorities,
+    neighbour_table,
+    rollout,
+    set_new_config,
+)
 from panama.maps.grid import GridMap, as_blocked
 from panama.planning import UNREACHABLE, distance_fields
 
-_DR = np.array([-1, 1, 0, 0], dtype=np.int64)  # neighbour order = actions up, down, left, right
-_DC = np.array([0, 0, -1, 1], dtype=np.int64)
 NET_TIE_WEIGHT = 0.9  # share of the [0, 1) tie-break taken by (1 - sinr) in network-aware runs
 
 
@@ -77,37 +84,19 @@ def prepare(
             raise ValueError(f"{label} of agent {bad} is on an obstacle")
         if len(np.unique(cells, axis=0)) != len(cells):
             raise ValueError(f"two agents share a {label} cell")
-    nbr, deg = _neighbour_table(np.ascontiguousarray(~blocked))
+    nbr, deg = neighbour_table(np.ascontiguousarray(~blocked))
     fields = distance_fields(grid, goals).reshape(len(goals), h * w)  # (N, V) int32
     dist = np.where(fields == UNREACHABLE, h * w + 1, fields).astype(np.int32)
     start = (starts[:, 0] * w + starts[:, 1]).astype(np.int32)
     goal = (goals[:, 0] * w + goals[:, 1]).astype(np.int32)
     reachable = bool((fields[np.arange(len(start)), start] != UNREACHABLE).all())
     if sinr is None:
-        tb_base, tb_scale = np.zeros(h * w), 0.999
+        tb_base, tb_scale = np.zeros(h * w), RANDOM_TIE_SCALE
     else:
         s = np.clip(np.asarray(sinr, dtype=np.float64).reshape(h * w), 0.0, 1.0)
-        tb_base, tb_scale = NET_TIE_WEIGHT * (1.0 - s), 0.999 - NET_TIE_WEIGHT
+        tb_base, tb_scale = NET_TIE_WEIGHT * (1.0 - s), RANDOM_TIE_SCALE - NET_TIE_WEIGHT
     dist, tb_base = np.ascontiguousarray(dist), np.ascontiguousarray(tb_base)
     return Problem(w, nbr, deg, dist, start, goal, tb_base, float(tb_scale), reachable)
-
-
-@numba.njit(cache=True)
-def _neighbour_table(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    h, w = free.shape
-    nbr = np.full((h * w, 4), -1, dtype=np.int32)
-    deg = np.zeros(h * w, dtype=np.int32)
-    for r in range(h):
-        for c in range(w):
-            if not free[r, c]:
-                continue
-            v = r * w + c
-            for k in range(4):
-                nr, nc = r + _DR[k], c + _DC[k]
-                if 0 <= nr < h and 0 <= nc < w and free[nr, nc]:
-                    nbr[v, deg[v]] = nr * w + nc
-                    deg[v] += 1
-    return nbr, deg
 
 
 class Workspace:
@@ -126,243 +115,6 @@ class Workspace:
         return (self.occ, self.cand, self.aws, self.rng)
 
 
-@numba.njit(cache=True)
-def _rand(rng: np.ndarray) -> float:
-    x = rng[0]
-    x ^= x >> np.uint64(12)
-    x ^= x << np.uint64(25)
-    x ^= x >> np.uint64(27)
-    rng[0] = x
-    return float((x * np.uint64(2685821657736338717)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
-
-
-@numba.njit(cache=True)
-def _pull_through(vp, vl, nbr, deg, goal, occ_now):
-    """Cells a pull from vp into vl can continue to: count and the last one (-1 if none).
-
-    Excluded are vp itself and dead ends held by an agent resting on its goal.
-    """
-    n, nxt = 0, -1
-    for k in range(deg[vl]):
-        u = nbr[vl, k]
-        a = occ_now[u]
-        if not (u == vp or (deg[u] == 1 and a != -1 and goal[a] == u)):
-            n += 1
-            nxt = u
-    return n, nxt
-
-
-@numba.njit(cache=True)
-def _swap_required(pusher, puller, vp, vl, g, occ_now):
-    """lacam3's is_swap_required: the two agents face each other in a corridor."""
-    nbr, deg, dist, goal = g[0], g[1], g[2], g[3]
-    while dist[pusher, vl] < dist[pusher, vp]:
-        n, nxt = _pull_through(vp, vl, nbr, deg, goal, occ_now)
-        if n >= 2:
-            return False  # there is room to let the pusher pass
-        if n <= 0:
-            break
-        vp, vl = vl, nxt
-    return dist[puller, vp] < dist[puller, vl] and (
-        dist[pusher, vp] == 0 or dist[pusher, vl] < dist[pusher, vp]
-    )
-
-
-@numba.njit(cache=True)
-def _swap_possible(vp0, vl0, g, occ_now):
-    """lacam3's is_swap_possible: pulling along the corridor reaches a branching cell."""
-    nbr, deg, goal = g[0], g[1], g[3]
-    vp, vl = vp0, vl0
-    for _ in range(nbr.shape[0]):  # bound: a pull can walk around a ring that avoids vp0
-        if vl == vp0:
-            return False
-        n, nxt = _pull_through(vp, vl, nbr, deg, goal, occ_now)
-        if n >= 2:
-            return True
-        if n <= 0:
-            return False
-        vp, vl = vl, nxt
-    return False
-
-
-@numba.njit(cache=True)
-def _prepare_agent(i, q_from, q_to, g, ws, swap):
-    """Sort agent i's candidates (neighbours + stay) and decide whether to emulate a swap."""
-    nbr, deg, dist, tb_base, tb_scale = g[0], g[1], g[2], g[4], g[5]
-    occ_now, cand, aws, rng = ws[0][0], ws[1], ws[2], ws[3]
-    v = q_from[i]
-    m = deg[v]
-    keys = np.empty(5)
-    for k in range(m + 1):
-        u = nbr[v, k] if k < m else v
-        key = dist[i, u] + tb_base[u] + tb_scale * _rand(rng)
-        pos = k  # insertion sort, at most 5 items
-        while pos > 0 and keys[pos - 1] > key:
-            keys[pos] = keys[pos - 1]
-            cand[i, pos] = cand[i, pos - 1]
-            pos -= 1
-        keys[pos] = key
-        cand[i, pos] = u
-    aws[0, i], aws[1, i], aws[2, i] = m + 1, 0, -1
-    if not swap:
-        return
-    best, sw = cand[i, 0], -1
-    j = occ_now[best]
-    if (
-        j != -1
-        and j != i
-        and q_to[j] == -1
-        and _swap_required(i, j, v, q_from[j], g, occ_now)
-        and _swap_possible(q_from[j], v, g, occ_now)
-    ):
-        sw = j
-    elif best != v:  # "clear" operation, cf. push and swap
-        for k in range(m):
-            a = occ_now[nbr[v, k]]
-            if (
-                a != -1
-                and best != q_from[a]
-                and _swap_required(a, i, v, best, g, occ_now)
-                and _swap_possible(best, v, g, occ_now)
-            ):
-                sw = a
-                break
-    if sw != -1:
-        for k in range((m + 1) // 2):  # reverse the scoring: step away and pull sw behind
-            cand[i, k], cand[i, m - k] = cand[i, m - k], cand[i, k]
-        aws[2, i] = sw
-
-
-@numba.njit(cache=True)
-def _finish_success(i, q_from, q_to, occ, aws, swap):
-    """After i secured its first choice, pull the swap partner into i's old cell if free."""
-    sw = aws[2, i]
-    if swap and aws[1, i] == 0 and sw != -1 and q_to[sw] == -1 and occ[1, q_from[i]] == -1:
-        occ[1, q_from[i]] = sw
-        q_to[sw] = q_from[i]
-
-
-@numba.njit(cache=True)
-def _pibt(i0, q_from, q_to, g, ws, swap):
-    """funcPIBT(i0) with the recursion unrolled onto ``aws[3]``; True if i0 secured a cell."""
-    occ, cand, aws = ws[0], ws[1], ws[2]
-    occ_now, occ_next, stack = occ[0], occ[1], aws[3]
-    _prepare_agent(i0, q_from, q_to, g, ws, swap)
-    stack[0] = i0
-    sp = 1
-    ret = -1  # result of the frame just popped: -1 none, 0 failed, 1 succeeded
-    while sp > 0:
-        i = stack[sp - 1]
-        if ret == 1:  # the agent we pushed moved away, so i keeps its reservation
-            _finish_success(i, q_from, q_to, occ, aws, swap)
-            sp -= 1
-            continue
-        if ret == 0:
-            aws[1, i] += 1  # the pushed agent could not move: try i's next candidate
-        ret = -1
-        pushed = False
-        while aws[1, i] < aws[0, i]:
-            u = cand[i, aws[1, i]]
-            if occ_next[u] != -1:
-                aws[1, i] += 1
-                continue
-            j = occ_now[u]
-            if j != -1 and q_to[j] == q_from[i]:  # swap conflict
-                aws[1, i] += 1
-                continue
-            occ_next[u] = i
-            q_to[i] = u
-            if j != -1 and u != q_from[i] and q_to[j] == -1:  # priority inheritance
-                _prepare_agent(j, q_from, q_to, g, ws, swap)
-                stack[sp] = j
-                sp += 1
-                pushed = True
-            else:
-                ret = 1
-            break
-        if pushed:
-            continue
-        if ret == 1:
-            _finish_success(i, q_from, q_to, occ, aws, swap)
-        else:
-            occ_next[q_from[i]] = i
-            q_to[i] = q_from[i]
-            ret = 0
-        sp -= 1
-    return ret == 1
-
-
-@numba.njit(cache=True)
-def set_new_config(q_from, q_to, order, g, ws, swap):
-    """Fill the -1 entries of ``q_to`` (N,) int32 by PIBT in ``order``; False if it failed.
-
-    ``g`` is :attr:`Problem.kernel_args`, ``ws`` :attr:`Workspace.arrays`. Entries already set
-    in ``q_to`` are constraints (LaCAM's low-level nodes); a constraint set with a vertex or swap
-    conflict, or an agent that cannot secure any cell, fails the call.
-    """
-    n = q_from.shape[0]
-    occ_now, occ_next = ws[0][0], ws[0][1]
-    for i in range(n):
-        occ_now[q_from[i]] = i
-    ok = True
-    for i in range(n):
-        v = q_to[i]
-        if v == -1:
-            continue
-        j = occ_now[v]
-        if occ_next[v] != -1 or (j != -1 and j != i and q_to[j] == q_from[i]):
-            ok = False
-            break
-        occ_next[v] = i
-    if ok:
-        for i in order:
-            if q_to[i] == -1 and not _pibt(i, q_from, q_to, g, ws, swap):
-                ok = False
-                break
-    for i in range(n):
-        occ_now[q_from[i]] = -1
-        if q_to[i] != -1:
-            occ_next[q_to[i]] = -1
-    if not ok:
-        occ_next[:] = -1
-    return ok
-
-
-@numba.njit(cache=True)
-def init_priorities(q, dist, num_cells):
-    """PIBT's initial priorities: distance-to-goal scaled into [0, 1) as a tie-break."""
-    n = q.shape[0]
-    prio = np.empty(n)
-    for i in range(n):
-        prio[i] = dist[i, q[i]] / (num_cells + 2.0)
-    return prio
-
-
-@numba.njit(cache=True)
-def update_priorities(q, prio, dist):
-    """+1 per step away from the goal; reset to the fractional tie-break once on the goal."""
-    n = q.shape[0]
-    out = np.empty(n)
-    for i in range(n):
-        out[i] = prio[i] + 1.0 if dist[i, q[i]] != 0 else prio[i] - np.floor(prio[i])
-    return out
-
-
-@numba.njit(cache=True)
-def _rollout(configs, t0, t1, prio, g, ws, swap):
-    """Run PIBT from configs[t0] until everyone is on its goal or t1; returns the last t."""
-    dist, goal = g[2], g[3]
-    n = configs.shape[1]
-    t = t0
-    while t < t1 and not (configs[t] == goal).all():
-        q_to = np.full(n, -1, dtype=np.int32)
-        set_new_config(configs[t], q_to, np.argsort(-prio, kind="mergesort"), g, ws, swap)
-        configs[t + 1] = q_to
-        prio[:] = update_priorities(q_to, prio, dist)
-        t += 1
-    return t
-
-
 def run_pibt(
     problem: Problem, *, seed: int, max_steps: int, time_limit_s: float, swap: bool
 ) -> tuple[np.ndarray, bool]:
@@ -375,7 +127,7 @@ def run_pibt(
     t = 0
     while t < max_steps and time.perf_counter() < deadline:
         t_end = min(t + 64, max_steps)
-        t_next = _rollout(configs, t, t_end, prio, problem.kernel_args, ws.arrays, swap)
+        t_next = rollout(configs, t, t_end, prio, problem.kernel_args, ws.arrays, swap)
         done = t_next < t_end
         t = t_next
         if done:
@@ -400,7 +152,7 @@ def plan_pibt(
 
     Args:
         swap: add lacam3's swap technique (off by default: the classic algorithm).
-        network_aware: break distance ties towards higher ``sinr`` cells (pibt_net).
+        network_aware: among moves towards the goal, prefer higher ``sinr`` cells (pibt_net).
     """
     warmup()
     t0 = time.perf_counter()
@@ -420,7 +172,7 @@ def plan_pibt(
         first_solution_s=wall if solved else None,
         expanded=len(configs) - 1,
         info={
-            "planner": "pibt_net" if network_aware else "pibt",
+            "planner": "pibt_net" if network_aware else ("pibt_swap" if swap else "pibt"),
             "swap": swap,
             "reachable": problem.reachable,
         },
@@ -449,11 +201,19 @@ def plan_pibt_net(
     return plan_pibt(grid, starts, goals, network_aware=True, **kwargs)  # type: ignore[arg-type]
 
 
+def plan_pibt_swap(
+    grid: GridMap | np.ndarray, starts: np.ndarray, goals: np.ndarray, **kwargs: object
+) -> PlanResult:
+    """PIBT with lacam3's swap technique (``plan_pibt(..., swap=True)``); ignores ``sinr``."""
+    return plan_pibt(grid, starts, goals, swap=True, **kwargs)  # type: ignore[arg-type]
+
+
 __all__ = [
     "Problem",
     "Workspace",
     "plan_pibt",
     "plan_pibt_net",
+    "plan_pibt_swap",
     "prepare",
     "run_pibt",
     "set_new_config",

@@ -2,7 +2,9 @@
 
 The summary groups rows by (map, N, policy, network): success rate (strict: reached + valid),
 valid share, mean ISR, mean makespan and sum of costs over solved rows (over reached rows for
-a lower-bound planner, marked ``lb``), mean wall time, mean SINR and blackout agent-steps.
+a lower-bound planner, marked ``lb``), mean wall time, mean time to the first solution (LaCAM*'s
+``wall_s`` is its whole anytime budget; its first solution usually comes far earlier), mean SINR
+and blackout agent-steps.
 """
 
 from __future__ import annotations
@@ -77,6 +79,7 @@ class SummaryRow:
     soc_ratio: float  # mean SoC / SoC lower bound over the same rows
     lower_bound: bool  # makespan/SoC averaged over reached (not solved) rows
     wall_s: float
+    first_solution_s: float  # mean over runs that found a solution (NaN: none did / not reported)
     step_ms: float
     mean_sinr_db: float
     blackout_steps: float
@@ -110,6 +113,7 @@ def summarize(rows: Sequence[ResultRow]) -> list[SummaryRow]:
                 soc_ratio=_mean([r.sum_of_costs / max(r.soc_lower_bound, 1) for r in costed]),
                 lower_bound=bound,
                 wall_s=_mean([r.wall_s for r in group]),
+                first_solution_s=_mean([r.first_solution_s for r in group]),
                 step_ms=1e3 * _mean([r.step_wall_s for r in group]),
                 mean_sinr_db=_mean([r.mean_sinr_db for r in group]),
                 blackout_steps=_mean([r.blackout_steps for r in group]),
@@ -127,15 +131,16 @@ def summary_markdown(
 ) -> str:
     head = (
         "| map | N | policy | net | runs | success | valid | ISR | makespan | SoC | "
-        "SoC/LB | wall s | ms/step | SINR dB | blackout |"
+        "SoC/LB | wall s | first s | ms/step | SINR dB | blackout |"
     )
-    lines = [f"# {title}", "", head, "|" + "---|" * 15]
+    lines = [f"# {title}", "", head, "|" + "---|" * 16]
     for s in summary:
         lb = " (lb)" if s.lower_bound else ""
         lines.append(
             f"| {s.map} | {s.agents} | {s.policy} | {'on' if s.network else 'off'} | {s.runs} | "
             f"{s.success:.0%} | {s.valid:.0%} | {_fmt(s.isr, 2)} | {_fmt(s.makespan)}{lb} | "
             f"{_fmt(s.sum_of_costs)}{lb} | {_fmt(s.soc_ratio, 3)} | {_fmt(s.wall_s, 3)} | "
+            f"{_fmt(s.first_solution_s, 3)} | "
             f"{_fmt(s.step_ms, 2)} | {_fmt(s.mean_sinr_db)} | {_fmt(s.blackout_steps)} |"
         )
     lines += [
@@ -143,6 +148,9 @@ def summary_markdown(
         "success = all agents on their goals with a valid solution within max_steps; "
         "makespan and SoC are means over solved runs ((lb): over runs of a "
         "collision-ignoring lower bound); SoC/LB = SoC / sum of shortest distances; "
+        "wall s = time in the policy (LaCAM*: its whole anytime budget), first s = time to the "
+        "first solution (LaCAM*'s first plan; = wall s for one-shot planners; – for env "
+        "policies); "
         "SINR and blackout (agent-steps with SINR < kappa) along the paths.",
     ]
     if verdict:

@@ -84,7 +84,8 @@ def test_max_steps_truncates_and_unreachable_fails():
 
 
 def test_registry():
-    assert {"pibt", "lacam", "independent", "pibt_net", "lacam_net"} <= set(available_planners())
+    builtin = {"pibt", "pibt_swap", "pibt_net", "lacam", "lacam_net", "independent"}
+    assert builtin <= set(available_planners())
     assert get_planner("independent") is plan_independent
     with pytest.raises(KeyError, match="unknown planner 'nope'"):
         get_planner("nope")

@@ -202,7 +202,6 @@ def test_movingai_instance(movingai_dir, scen, map_name, n):
     assert sum_of_costs(res.paths, inst.goals) >= bound["lower_bound_soc"]
 
 
-
 @pytest.mark.slow
 @pytest.mark.parametrize("n", [8, 16, 32, 64, 128, 256])
 @pytest.mark.parametrize(

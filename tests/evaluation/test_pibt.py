@@ -1,13 +1,23 @@
 """PIBT on hand-checked tiny maps, and the checker's verdict on random instances."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from panama.evaluation.baselines import get_planner
 from panama.evaluation.checker import makespan, sum_of_costs, validate_solution
-from panama.evaluation.pibt import plan_pibt, plan_pibt_net, warmup
-from panama.maps import GridMap, largest_component, parse_ascii, sample_instance
+from panama.evaluation.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap, warmup
+from panama.maps import (
+    GridMap,
+    largest_component,
+    load_map,
+    load_scenario,
+    parse_ascii,
+    sample_instance,
+)
 from panama.planning import astar
 
 POCKET = parse_ascii("""
@@ -100,7 +110,7 @@ def test_network_aware_prefers_high_sinr_among_shortest_moves():
     sinr = np.zeros((3, 3))
     sinr[:, 0] = 1.0  # the left column and bottom row are well covered
     sinr[2, :] = 1.0
-    for seed in range(5):
+    for seed in range(10):  # both first moves are equally short: SINR decides, not the seed
         res = plan_pibt_net(grid, [[0, 0]], [[2, 2]], seed=seed, sinr=sinr)
         assert res.paths[:, 0].tolist() == [[0, 0], [1, 0], [2, 0], [2, 1], [2, 2]]
     sinr_right = sinr.T.copy()  # top row and right column covered: go right first
@@ -108,6 +118,86 @@ def test_network_aware_prefers_high_sinr_among_shortest_moves():
     assert res.paths[:, 0].tolist() == [[0, 0], [0, 1], [0, 2], [1, 2], [2, 2]]
     # Plain PIBT ignores the map; the tie-break never lengthens the plan.
     assert plan_pibt(grid, [[0, 0]], [[2, 2]], sinr=sinr).makespan == 4
+
+
+def test_network_aware_prefers_high_sinr_next_to_another_agent():
+    # Agent 0 (top left -> bottom right) has two equally short first moves, down (SINR 0.8) and
+    # right (SINR 0.4); agent 1 crosses the bottom row and never blocks either. Every seed takes
+    # the better-covered one, and both agents still arrive in their optimal time.
+    grid = GridMap(np.zeros((3, 4), dtype=bool))
+    sinr = np.full((3, 4), 0.4)
+    sinr[1, 0] = 0.8
+    starts, goals = np.array([[0, 0], [2, 3]]), np.array([[2, 2], [0, 3]])
+    for seed in range(10):
+        res = plan_pibt_net(grid, starts, goals, seed=seed, sinr=sinr)
+        assert res.solved and validate_solution(grid, starts, goals, res.paths).ok
+        assert res.paths[1, 0].tolist() == [1, 0]
+        assert sum_of_costs(res.paths, goals) == 4 + 2
+
+
+def test_network_aware_escape_from_the_goal_stays_random():
+    # Agent 1 rests on its goal, the centre of a plus; agent 0 walks through it. Agent 1's
+    # escapes (up, down, right) are all one step from its goal and none brings it closer, so
+    # the tie-break stays classic PIBT's random one even though "up" is far better covered:
+    # always stepping to the same cell is what livelocked pibt_net in corridors.
+    plus = parse_ascii("""
+        #.#
+        ...
+        #.#
+    """)
+    sinr = np.zeros((3, 3))
+    sinr[0, 1] = 1.0
+    starts, goals = np.array([[1, 0], [1, 1]]), np.array([[1, 2], [1, 1]])
+    escapes, solved = set(), 0
+    for seed in range(20):
+        res = plan_pibt_net(plus, starts, goals, seed=seed, sinr=sinr, max_steps=50)
+        report = validate_solution(plus, starts, goals, res.paths)
+        assert {v.kind for v in report.violations} <= {"goal"}, report.errors
+        assert res.paths[1, 0].tolist() == [1, 1]  # agent 0 pushes agent 1 off its goal
+        escapes.add(tuple(res.paths[1, 1].tolist()))
+        # Escaping right into agent 0's goal is classic PIBT's dead-end livelock; up/down solve.
+        solved += res.solved
+        assert res.solved == (res.paths[1, 1].tolist() != [1, 2])
+    assert escapes == {(0, 1), (2, 1), (1, 2)} and solved >= 5
+
+
+def _random1(movingai_dir: Path):
+    scen = load_scenario(movingai_dir / "scen" / "random-32-32-10-random-1.scen")
+    return scen, load_map(movingai_dir / "maps" / scen.map_name)
+
+
+@pytest.mark.parametrize("source", ["dnet", "noise"])
+def test_network_aware_solves_random1_like_plain_pibt(movingai_dir: Path, source: str):
+    """Regression: pibt_net livelocked on random-32-32-10-random-1 at N = 32..128 (ISR 0.94-0.98
+    after 1000 steps) where plain PIBT solves, because SINR ordered the escapes of agents pushed
+    off their goals. ``dnet``: the D-Net map the evaluation uses; ``noise``: i.i.d. SINR, which
+    livelocked the old tie-break at N = 128 for every seed (no D-Net needed)."""
+    scen, grid = _random1(movingai_dir)
+    if source == "dnet":
+        from panama.evaluation.links import sinr_map
+
+        sinr, seeds = sinr_map(grid, 0), [0]
+        if sinr is None:
+            pytest.skip("panama.wireless cannot build a network for this map")
+    else:
+        sinr, seeds = np.random.default_rng(0).random(grid.shape), [0, 1, 2]
+    for n in (32, 64, 128):
+        starts, goals = scen.first(n).starts, scen.first(n).goals
+        for seed in seeds:
+            assert plan_pibt(grid, starts, goals, seed=seed).solved
+            res = plan_pibt_net(grid, starts, goals, seed=seed, sinr=sinr, max_steps=1000)
+            assert res.solved, f"N={n} seed={seed}: pibt_net did not solve"
+            assert validate_solution(grid, starts, goals, res.paths).ok
+
+
+def test_pibt_swap_is_registered_and_passes_the_pocket():
+    planner = get_planner("pibt_swap")
+    assert planner is plan_pibt_swap
+    res = planner(POCKET, SWAP_STARTS, SWAP_GOALS, seed=0, max_steps=40, sinr=np.ones((2, 5)))
+    assert res.solved and res.info["swap"] and res.info["planner"] == "pibt_swap"
+    np.testing.assert_array_equal(
+        res.paths, plan_pibt(POCKET, SWAP_STARTS, SWAP_GOALS, seed=0, max_steps=40, swap=True).paths
+    )
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

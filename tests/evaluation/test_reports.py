@@ -146,6 +146,30 @@ def test_summary_means_over_solved_and_lower_bounds():
     assert "7.0 (lb)" in text and "**validation: ok**" in text
 
 
+def test_summary_reports_the_first_solution_time():
+    # An anytime planner: wall_s is the whole budget, the first plan came much earlier.
+    rows = [
+        _row("lacam", wall_s=30.0, first_solution_s=0.01),
+        _row("lacam", wall_s=30.0, first_solution_s=0.03),
+        _row("lacam", solved=False, wall_s=30.0),  # nothing found: not part of the mean
+        _row("random", wall_s=2.0),  # env policies report none
+    ]
+    lacam, rand = summarize(rows)
+    assert lacam.wall_s == 30.0 and lacam.first_solution_s == pytest.approx(0.02)
+    assert math.isnan(rand.first_solution_s)
+    lines = summary_markdown([lacam, rand]).splitlines()
+    head = [c.strip() for c in lines[2].strip("|").split("|")]
+    cells = {
+        line.split("|")[3].strip(): [c.strip() for c in line.strip("|").split("|")]
+        for line in lines[4:6]
+    }
+    assert len(lines[3].split("|")) - 2 == len(head)  # separator matches the header
+    col = head.index("first s")
+    assert head[col - 1] == "wall s"
+    assert cells["lacam"][col] == "0.020" and cells["lacam"][col - 1] == "30.000"
+    assert cells["random"][col] == "–"
+
+
 def test_paths_file_round_trip_and_recheck(tmp_path: Path):
     grid = make_map("empty-4-4")
     starts, goals = np.array([[0, 0], [3, 3]]), np.array([[0, 1], [3, 2]])

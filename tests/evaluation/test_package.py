@@ -1,0 +1,33 @@
+"""The package's public surface: lazy re-exports, and an import that compiles nothing."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import panama.evaluation as ev
+
+
+def test_runner_entry_points_are_re_exported():
+    from panama.evaluation import reports, runner, solutions
+
+    assert ev.run_evaluation is runner.run_evaluation and ev.EvalRun is runner.EvalRun
+    assert ev.load_paths is solutions.load_paths and ev.save_paths is solutions.save_paths
+    assert ev.read_csv is reports.read_csv and ev.summarize is reports.summarize
+    for name in ev.__all__:
+        assert getattr(ev, name) is not None, name
+
+
+def test_importing_the_package_loads_no_planner_runner_or_torch():
+    code = (
+        "import sys, panama.evaluation as ev\n"
+        "heavy = ['panama.evaluation.pibt_kernels', 'panama.evaluation.pibt',\n"
+        "         'panama.evaluation.lacam', 'panama.evaluation.runner', 'torch']\n"
+        "print([m for m in heavy if m in sys.modules])\n"
+        "ev.run_evaluation, ev.load_paths\n"
+        "print([m for m in heavy if m in sys.modules])\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    ).stdout.splitlines()
+    assert out == ["[]", "['panama.evaluation.runner']"]
