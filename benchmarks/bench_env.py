@@ -40,8 +40,12 @@ from panama.maps import make_map, save_map  # noqa: E402
 POGEMA_VENV = REPO / "benchmarks" / ".venv-pogema"
 POGEMA_PEER = REPO / "benchmarks" / "pogema_peer.py"
 DEFAULT_MAPS = ("random-32-32-10", "warehouse-10-20-10-2-1")
-# envs per PanamaEnv instance by agent count (about 1-4k agents per step)
-DEFAULT_BATCH = {8: 128, 64: 16, 256: 4}
+
+
+def default_batch(agents: int, cells: int) -> int:
+    """Envs per PanamaEnv: about 4096 agent-steps per call (the cache sweet spot), with at most
+    about 2^20 map cells in all (the per-env layers are gathered from)."""
+    return max(1, min(4096 // agents, 2**20 // cells))
 
 
 def movingai_dir() -> Path:
@@ -131,7 +135,8 @@ def main() -> None:
             for n in args.agents:
                 peer = None if python is None else bench_pogema(python, path, n, args.steps,
                                                                 args.repeats)
-                for b in args.batch or [DEFAULT_BATCH.get(n, max(1, 2048 // n))]:
+                cells = make_map(str(path)).blocked.size
+                for b in args.batch or [default_batch(n, cells)]:
                     ours = bench_panama(path, n, b, args.steps, args.repeats)
                     line = f"{name:24s} {n:4d} {b:4d} {ours:10.0f} {ours * obs_bytes / 1e9:6.2f}"
                     if args.raw:

@@ -15,7 +15,7 @@ from torchrl.envs import EnvBase
 from panama.env import keys
 from panama.env.config import EnvConfig
 from panama.env.conflicts import move_table, resolve_conflicts
-from panama.env.fields import FIELD_STORE, planned_cells
+from panama.env.fields import FIELD_STORE, path_rows, table_dtype
 from panama.env.generator import InstanceGenerator, make_generator
 from panama.env.metrics import episode_spec, episode_values, info_spec
 from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables
@@ -170,7 +170,7 @@ class PanamaEnv(EnvBase):
 
     def _allocate(self) -> None:
         b, n, hw = self._nb, self.num_agents, self.height * self.width
-        self._state = EnvState.empty(b, n, hw, self._plan_len, self.device)
+        self._state = EnvState.empty(b, n, hw, self._plan_len, self.device, table_dtype(hw))
         self._occ = torch.full((b, hw), -1, dtype=torch.int64, device=self.device)
         self._claim = torch.full((b, hw), _CLAIM_FREE, dtype=torch.int64, device=self.device)
         self.observer.allocate(b)
@@ -233,23 +233,20 @@ class PanamaEnv(EnvBase):
         """Start new episodes in env rows (R,): map_ids (R,), starts/goals (R, N, 2),
         tiebreak (R, N)."""
         s, dev, w = self.state, self.device, self.width
-        fields = [FIELD_STORE.lookup(self._pool[int(m)], g) for m, g in zip(map_ids, goals,
-                                                                           strict=True)]
-        dist = torch.stack([f[0] for f in fields]).to(dev)  # (R, N, H*W) int32
-        succ = torch.stack([f[1] for f in fields]).to(dev)  # (R, N, H*W) int32
+        paths = torch.stack([FIELD_STORE.lookup(self._pool[int(m)], g, self._plan_len)
+                             for m, g in zip(map_ids, goals, strict=True)]).to(dev)
         st = torch.as_tensor(starts, dtype=torch.int64, device=dev)
         gl = torch.as_tensor(goals, dtype=torch.int64, device=dev)
         cell, goal = st[..., 0] * w + st[..., 1], gl[..., 0] * w + gl[..., 1]  # (R, N)
         mid = torch.as_tensor(map_ids, dtype=torch.int64, device=dev)
         tb = torch.as_tensor(tiebreak, dtype=torch.int64, device=dev)
-        d = dist.gather(2, cell.unsqueeze(-1)).squeeze(-1).to(torch.int64)
+        d, plan = path_rows(paths, cell)
         on_goal = cell == goal
         rank = priority_ranks(d, on_goal, tb)
-        plan = planned_cells(succ, cell, self._plan_len)
         zeros = torch.zeros(len(rows), dtype=torch.int64, device=dev)
         s.assign_rows(
-            rows, cell=cell, goal=goal, map_id=mid, free=self._pool_free[mid], dist=dist,
-            succ=succ, tiebreak=tb, rank=rank, plan=plan, d=d, on_goal=on_goal, reached=on_goal,
+            rows, cell=cell, goal=goal, map_id=mid, free=self._pool_free[mid], paths=paths,
+            tiebreak=tb, rank=rank, plan=plan, d=d, on_goal=on_goal, reached=on_goal,
             arrival=torch.zeros_like(cell), t=zeros, collisions=zeros, path_conflicts=zeros,
             sinr_sum=zeros.double(), sinr_min=torch.full((len(rows),), float("inf"), device=dev),
             blackout_steps=zeros,
@@ -299,7 +296,7 @@ class PanamaEnv(EnvBase):
                                      claim=self._claim)
         blocked = (action != 0) & (new_cell == s.cell)
         conflict = self.observer.path_conflict(s.cell, new_cell, s.plan, s.rank)
-        d_new = s.dist.gather(2, new_cell.unsqueeze(-1)).squeeze(-1).to(torch.int64)
+        d_new, plan = path_rows(s.paths, new_cell)
         on_goal = new_cell == s.goal
         t = s.t + 1
         link = None
@@ -311,7 +308,6 @@ class PanamaEnv(EnvBase):
             dist_after=d_new, path_conflict=conflict,
             sinr_after=None if link is None else link[0])
         rank = priority_ranks(d_new, on_goal, s.tiebreak)
-        plan = planned_cells(s.succ, new_cell, self._plan_len)
         self.observer.update(s.cell, new_cell, s.plan, plan, rank)
         s.arrival = torch.where(on_goal & ~s.on_goal, t.unsqueeze(-1), s.arrival)
         s.cell, s.d, s.on_goal, s.rank, s.plan, s.t = new_cell, d_new, on_goal, rank, plan, t

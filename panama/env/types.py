@@ -17,8 +17,8 @@ class EnvState:
         goal: (B, N) int64 goals' flat cells.
         map_id: (B,) int64 index into the map pool.
         free: (B, H*W) bool passable cells of each env's map.
-        dist: (B, N, H*W) int32 BFS distance to each agent's goal.
-        succ: (B, N, H*W) int32 greedy successor cell toward each agent's goal.
+        paths: (B, N, H*W, 1 + K) int16/int32 path table of each agent's goal: per cell, the
+            BFS distance and the next K planned cells (see fields.py).
         tiebreak: (B, N) int64 per-episode random permutation (smaller = wins ties).
         rank: (B, N) int64 priority of the current state, 0 = highest.
         plan: (B, N, K) int64 next K = max(k, m) planned cells.
@@ -38,8 +38,7 @@ class EnvState:
     goal: torch.Tensor
     map_id: torch.Tensor
     free: torch.Tensor
-    dist: torch.Tensor
-    succ: torch.Tensor
+    paths: torch.Tensor
     tiebreak: torch.Tensor
     rank: torch.Tensor
     plan: torch.Tensor
@@ -56,7 +55,7 @@ class EnvState:
 
     @classmethod
     def empty(cls, batch: int, num_agents: int, cells: int, plan_len: int,
-              device: torch.device | str) -> EnvState:
+              device: torch.device | str, table_dtype: torch.dtype = torch.int32) -> EnvState:
         """Zero-filled state (every env must be reset before use)."""
         b, n = batch, num_agents
 
@@ -65,8 +64,7 @@ class EnvState:
 
         return cls(
             cell=z(b, n), goal=z(b, n), map_id=z(b), free=z(b, cells, dtype=torch.bool),
-            dist=z(b, n, cells, dtype=torch.int32), succ=z(b, n, cells, dtype=torch.int32),
-            tiebreak=z(b, n),
+            paths=z(b, n, cells, 1 + plan_len, dtype=table_dtype), tiebreak=z(b, n),
             rank=z(b, n), plan=z(b, n, plan_len), d=z(b, n), on_goal=z(b, n, dtype=torch.bool),
             reached=z(b, n, dtype=torch.bool), arrival=z(b, n), t=z(b), collisions=z(b),
             path_conflicts=z(b), sinr_sum=z(b, dtype=torch.float64),
@@ -76,12 +74,11 @@ class EnvState:
     def assign_rows(self, rows: torch.Tensor, **values: torch.Tensor) -> None:
         """Out-of-place ``field[rows] = value`` (the old tensor may live in a TensorDict).
 
-        The large per-agent tables (free, dist, succ) never leave the env and are written in
-        place.
+        The large per-agent tables (free, paths) never leave the env and are written in place.
         """
         for name, value in values.items():
             old = getattr(self, name)
-            if name in ("free", "dist", "succ"):
+            if name in ("free", "paths"):
                 old[rows] = value.to(old.dtype)
                 continue
             new = old.clone()
