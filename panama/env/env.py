@@ -136,9 +136,9 @@ class PanamaEnv(EnvBase):
         if self._observer is None or (self._observer.h, self._observer.w) != (h, w):
             self._observer = Observer(cfg.num_agents, h, w, cfg.fov_radius, cfg.waypoints,
                                       cfg.comm_steps, cfg.comm_range, self.device)
-            self._state = None
         self.height, self.width = h, w
         self._static = self.observer.static_layers(blocked, sinr)  # (P, 2, Hp, Wp)
+        self._state = None  # a new pool: every env starts a new episode at the next reset
         self._pool_free = (~blocked).reshape(len(pool), h * w).to(self.device)  # (P, H*W)
         self._moves = move_table(self._pool_free, w).reshape(-1)  # (P*H*W*5,) bumped targets
         self._pool_seed = seed
@@ -173,7 +173,7 @@ class PanamaEnv(EnvBase):
         self._state = EnvState.empty(b, n, hw, self._plan_len, self.device, table_dtype(hw))
         self._occ = torch.full((b, hw), -1, dtype=torch.int64, device=self.device)
         self._claim = torch.full((b, hw), _CLAIM_FREE, dtype=torch.int64, device=self.device)
-        self.observer.allocate(b)
+        self.observer.allocate(b, self._static)
 
     def _set_seed(self, seed: int | None) -> None:
         seed = self.cfg.seed if seed is None else int(seed)
@@ -251,7 +251,7 @@ class PanamaEnv(EnvBase):
             sinr_sum=zeros.double(), sinr_min=torch.full((len(rows),), float("inf"), device=dev),
             blackout_steps=zeros,
         )
-        self.observer.load(rows, self._static[mid], cell, plan, rank)
+        self.observer.load(rows, mid, cell, plan, rank)
 
     def set_state(self, starts: np.ndarray, goals: np.ndarray, tiebreak: np.ndarray | None = None,
                   env_ids: Sequence[int] | None = None, map_index: int = 0) -> TensorDictBase:

@@ -1,11 +1,13 @@
 """Per-agent observations (design §2): a (4, V, V) field of view and a (3 + 2k) vector.
 
-All B envs keep one padded layer tensor ``layers`` (B, 4, H+2r, W+2r) float32:
-  0 obstacles (1 off the map), 1 agents, 2 intentions as minus the minimum priority rank of the
-  agents whose communicated path covers the cell (-N where none), 3 normalized SINR on free cells.
-Channels 0 and 3 change only at reset; 1 and 2 are patched in place each step (O(N·m) writes).
-Every agent's window is then one gather of 4·V rows of V contiguous floats (``index_select`` on
-an overlapping-rows view), so building observations costs about one write of the output.
+Layers live padded by r (off-map cells are obstacles) in one flat float32 buffer:
+  static (P, 2, Hp, Wp), one per pool map: obstacles (1 off the map), normalized SINR on free
+  cells; dynamic (B, 2, Hp, Wp), one per env: agents, and intentions stored as minus the minimum
+  priority rank of the agents whose communicated path covers the cell (-N where none).
+Dynamic channels are patched in place each step (O(N·m) writes). Every agent's window is one
+``index_select`` of 4·V rows of V contiguous floats (an overlapping-rows view of the buffer) into
+the output, then channel 2 gets the observer's rank test in place. Sharing the static channels
+per map keeps the working set small (a 161x63 warehouse plane is 54 KB).
 
 Intentions: agent i sees a cell of agent j's next m planned cells iff j has a higher priority
 (smaller rank) and is within Chebyshev range R. When r + m <= R (the default, 7 + 5 <= 14), every
@@ -104,13 +106,14 @@ class Observer:
         # row / max(H, W) and col / max(H, W) per cell: (H*W,) float32, for the vector features
         self.scaled_row = rows.to(torch.float32) * self.scale
         self.scaled_col = cols.to(torch.float32) * self.scale
-        ch = torch.arange(self.channels, device=self.device)[:, None] * self.plane
-        dy = torch.arange(self.v, device=self.device)[None, :] * self.wp
-        self.row_offsets = (ch + dy).reshape(-1)  # (4V,) start of each window row
-        self.layers = torch.zeros(0, self.channels, self.hp, self.wp, device=self.device)
+        self.dy_offsets = torch.arange(self.v, device=self.device) * self.wp  # (V,)
+        self.static = torch.zeros(0, 2, self.hp, self.wp, device=self.device)
+        self.dynamic = torch.zeros(0, 2, self.hp, self.wp, device=self.device)
+        self._buffer = torch.zeros(0, device=self.device)
         self._ring = BufferRing(enabled=reuse_buffers)
         self._index = torch.zeros(0, dtype=torch.int64, device=self.device)
-        self._env_off = torch.zeros(0, 1, dtype=torch.int64, device=self.device)
+        self._env_rows = torch.zeros(0, self.channels * self.v, dtype=torch.int64,
+                                     device=self.device)
 
     # ----------------------------------------------------------------------------------- spec
     def spec(self, batch_shape: torch.Size) -> Composite:
@@ -125,15 +128,29 @@ class Observer:
         )
 
     # --------------------------------------------------------------------------------- layers
-    def allocate(self, batch: int) -> None:
-        """(Re)allocate layers for ``batch`` envs (all cells blocked until loaded)."""
-        self.layers = torch.zeros(batch, self.channels, self.hp, self.wp, device=self.device)
-        self.layers[:, 0] = 1.0
-        self.layers[:, 2] = -float(self.n)
+    def allocate(self, batch: int, static: torch.Tensor) -> None:
+        """(Re)allocate layers for ``batch`` envs over the pool's ``static`` (P, 2, Hp, Wp)
+        layers (from :meth:`static_layers`); every env shows pool map 0 until loaded."""
+        p = static.shape[0]
+        self._buffer = torch.empty((p + batch) * 2 * self.plane, device=self.device)
+        self.static = self._buffer[: p * 2 * self.plane].view(p, 2, self.hp, self.wp)
+        self.dynamic = self._buffer[p * 2 * self.plane :].view(batch, 2, self.hp, self.wp)
+        self.static.copy_(static)
+        self.dynamic[:, 0] = 0.0
+        self.dynamic[:, 1] = -float(self.n)
         self._index = torch.empty(batch, self.n, self.channels * self.v, dtype=torch.int64,
                                   device=self.device)
-        self._env_off = (torch.arange(batch, device=self.device)[:, None]
-                         * (self.channels * self.plane))
+        self._env_rows = torch.empty(batch, self.channels * self.v, dtype=torch.int64,
+                                     device=self.device)
+        self._set_rows(torch.arange(batch, device=self.device),
+                       torch.zeros(batch, dtype=torch.int64, device=self.device))
+
+    def _set_rows(self, rows: torch.Tensor, map_ids: torch.Tensor) -> None:
+        """Window-row bases of envs ``rows``: channels 0, 3 from their map, 1, 2 their own."""
+        stat = map_ids * (2 * self.plane)  # (R,)
+        dyn = self.static.numel() + rows * (2 * self.plane)
+        base = torch.stack([stat, dyn, dyn + self.plane, stat + self.plane], -1)  # (R, 4)
+        self._env_rows[rows] = (base.unsqueeze(-1) + self.dy_offsets).view(len(rows), -1)
 
     def static_layers(self, blocked: torch.Tensor, sinr: torch.Tensor) -> torch.Tensor:
         """(P, H, W) bool obstacles, (P, H, W) float SINR in [0, 1] -> (P, 2, Hp, Wp) padded."""
@@ -144,34 +161,31 @@ class Observer:
         out[:, 1, r : r + self.h, r : r + self.w] = sinr.to(self.device) * ~blocked.to(self.device)
         return out
 
-    def load(self, rows: torch.Tensor, static: torch.Tensor, cell: torch.Tensor,
+    def load(self, rows: torch.Tensor, map_ids: torch.Tensor, cell: torch.Tensor,
              plan: torch.Tensor, rank: torch.Tensor) -> None:
-        """Rewrite all channels of the envs ``rows`` (R,).
-
-        static: (R, 2, Hp, Wp) from :meth:`static_layers`; cell (R, N); plan (R, N, >=m); rank
-        (R, N).
-        """
-        lay = self.layers[rows]  # (R, 4, Hp, Wp) copy
-        lay[:, 0] = static[:, 0]
-        lay[:, 3] = static[:, 1]
-        lay[:, 1] = 0.0
-        lay[:, 2] = -float(self.n)
+        """Start envs ``rows`` (R,) on pool maps ``map_ids`` (R,): cell (R, N), plan (R, N, >=m),
+        rank (R, N)."""
+        self._set_rows(rows, map_ids)
+        lay = self.dynamic[rows]  # (R, 2, Hp, Wp) copy
+        lay[:, 0] = 0.0
+        lay[:, 1] = -float(self.n)
         flat = lay.view(len(rows), -1)
-        flat.scatter_(1, self.plane + take(self.pad_index, cell), 1.0)
+        flat.scatter_(1, take(self.pad_index, cell), 1.0)
         if self.exact_by_rank:
-            cells = take(self.pad_index, plan[..., : self.m]).flatten(1) + 2 * self.plane
+            cells = take(self.pad_index, plan[..., : self.m]).flatten(1) + self.plane
             vals = (-rank.to(torch.float32)).unsqueeze(-1).expand(-1, -1, self.m).flatten(1)
             flat.scatter_reduce_(1, cells, vals, reduce="amax")
-        self.layers[rows] = lay
+        self.dynamic[rows] = lay
 
     def update(self, old_cell: torch.Tensor, new_cell: torch.Tensor, old_plan: torch.Tensor,
                new_plan: torch.Tensor, rank: torch.Tensor) -> None:
-        """Patch channels 1 and 2 of all envs after a step (cells (B, N), plans (B, N, >=m))."""
-        flat = self.layers.view(self.layers.shape[0], -1)
-        flat.scatter_(1, self.plane + take(self.pad_index, old_cell), 0.0)
-        flat.scatter_(1, self.plane + take(self.pad_index, new_cell), 1.0)
+        """Patch the dynamic channels of all envs after a step (cells (B, N), plans
+        (B, N, >=m))."""
+        flat = self.dynamic.view(self.dynamic.shape[0], -1)
+        flat.scatter_(1, take(self.pad_index, old_cell), 0.0)
+        flat.scatter_(1, take(self.pad_index, new_cell), 1.0)
         if self.exact_by_rank:
-            off = 2 * self.plane
+            off = self.plane
             flat.scatter_(1, take(self.pad_index, old_plan[..., : self.m]).flatten(1) + off,
                           -float(self.n))
             vals = (-rank.to(torch.float32)).unsqueeze(-1).expand(-1, -1, self.m).flatten(1)
@@ -194,8 +208,8 @@ class Observer:
         (B, N, >=m) and rank (B, N) at time t.
         """
         if self.exact_by_rank:
-            flat = self.layers.view(self.layers.shape[0], -1)
-            heard = flat.gather(1, 2 * self.plane + take(self.pad_index, new_cell))  # -min rank
+            flat = self.dynamic.view(self.dynamic.shape[0], -1)
+            heard = flat.gather(1, self.plane + take(self.pad_index, new_cell))  # -min rank
             return heard + rank.to(torch.float32) > 0
         vis = self._visible_pairs(cell, rank)  # (B, N, N)
         on_path = (plan[:, None, :, : self.m] == new_cell[:, :, None, None]).any(-1)
@@ -217,11 +231,11 @@ class Observer:
         """
         b, n = cell.shape
         r, v = self.r, self.v
-        flat = self.layers.view(-1)
-        top_left = self._env_off + take(self.window_index, cell)  # (B, N)
+        flat = self._buffer
+        top_left = take(self.window_index, cell).unsqueeze(-1)  # (B, N, 1) within a plane
         spatial = self._ring.take((b, n, self.channels, v, v), torch.float32, self.device)
         rows_view = flat.as_strided((flat.numel() - v + 1, v), (1, 1))
-        index = torch.add(top_left.unsqueeze(-1), self.row_offsets, out=self._index)
+        index = torch.add(top_left, self._env_rows.unsqueeze(1), out=self._index)  # (B, N, 4V)
         torch.index_select(rows_view, 0, index.view(-1), out=spatial.view(-1, v))
         spatial[:, :, 1, r, r] = 0.0  # "other agents": not the observer itself
         if self.exact_by_rank:
