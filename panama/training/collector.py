@@ -10,9 +10,11 @@ memory with the workers and bypass the push entirely.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import gc
 import math
+import signal
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -68,10 +70,19 @@ class CollectorConfig:
             raise ValueError("collector.start_method must be spawn, fork or forkserver")
 
 
-def make_train_env(cfg: EnvConfig, batch_size: int, seed: int, threads: int = 0) -> TransformedEnv:
-    """PanamaEnv ``[batch_size]`` plus a RewardSum of each agent's return (picklable factory)."""
-    if threads > 0:
-        torch.set_num_threads(threads)
+def make_train_env(
+    cfg: EnvConfig, batch_size: int, seed: int, threads: int = 0, worker: bool = False
+) -> TransformedEnv:
+    """PanamaEnv ``[batch_size]`` plus a RewardSum of each agent's return (picklable factory).
+
+    ``worker=True`` (inside a collector process): set the torch thread count and ignore
+    SIGINT, so a terminal's Ctrl-C reaches only the learner, which stops the workers itself.
+    """
+    if worker:
+        if threads > 0:
+            torch.set_num_threads(threads)
+        with contextlib.suppress(ValueError):  # not the main thread: nothing to do
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
     env = make_env(cfg, batch_size=[batch_size], seed=seed)
     return TransformedEnv(env, RewardSum(in_keys=[keys.REWARD], out_keys=[EPISODE_REWARD]))
 
@@ -86,7 +97,8 @@ def _env_fns(
     cfg: CollectorConfig, env_cfg: EnvConfig, seeds: list[int]
 ) -> list[Callable[[], EnvBase]]:
     return [
-        partial(make_train_env, env_cfg, cfg.envs_per_worker, s, cfg.worker_threads) for s in seeds
+        partial(make_train_env, env_cfg, cfg.envs_per_worker, s, cfg.worker_threads, worker=True)
+        for s in seeds
     ]
 
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import logging
 import random
+import signal
+import threading
 import time
 from collections import deque
 from dataclasses import asdict, dataclass, field
@@ -118,6 +120,7 @@ class Trainer:
         self._episode_sums: dict[str, float] = {}
         self._last_ckpt = (0, time.monotonic())
         self._t_start = time.monotonic()
+        self._stop_requested = False
         if cfg.resume:
             self.restore(cfg.resume)
 
@@ -181,15 +184,23 @@ class Trainer:
 
     # ------------------------------------------------------------------------ the stages
     def run(self) -> TrainState:
-        """Train stage after stage until the stop stage graduates or a budget runs out."""
+        """Train stage after stage until the stop stage graduates or a budget runs out.
+
+        SIGINT/SIGTERM (Ctrl-C, a scheduler's kill) ask for a stop: the current iteration
+        ends, workers shut down, ``last.pt`` is written. A second signal stops at once.
+        """
         cur = self.cfg.curriculum
         self.logger.progress(self.cfg.total_agent_steps, self.state.agent_steps)
+        handlers = self._install_stop_handlers()
         try:
             while True:
                 k = self.state.stage
                 graduated = any(g["stage"] == k for g in self.state.graduations)
                 outcome = "graduated" if graduated else self._run_stage(k)
                 advance = outcome == "graduated" or (outcome == "budget" and cur.advance_on_budget)
+                if outcome == "interrupted":
+                    self.logger.event("interrupted", self.state.agent_steps, stage=k)
+                    break
                 if not advance or k >= cur.last_stage:
                     self.logger.event("run_end", self.state.agent_steps, reason=outcome, stage=k)
                     break
@@ -201,7 +212,22 @@ class Trainer:
             self.collector = None
             self.save()
             self.logger.close()
+            for sig, handler in handlers.items():
+                signal.signal(sig, handler)
         return self.state
+
+    def _install_stop_handlers(self) -> dict[int, Any]:
+        if threading.current_thread() is not threading.main_thread():
+            return {}
+        return {
+            sig: signal.signal(sig, self._request_stop) for sig in (signal.SIGINT, signal.SIGTERM)
+        }
+
+    def _request_stop(self, signum: int, frame: Any) -> None:
+        if self._stop_requested:
+            raise KeyboardInterrupt  # second signal: stop now
+        self._stop_requested = True
+        log.info("signal %d: stopping after this iteration (again to stop now)", signum)
 
     def _next_stage(self) -> None:
         s = self.state
@@ -254,6 +280,8 @@ class Trainer:
                 outcome = self._after_iteration(batch, metrics, eval_env, k)
                 if outcome:
                     return outcome
+                if self._stop_requested:
+                    return "interrupted"
         finally:
             close_collector(self.collector)
             self.collector = None

@@ -69,8 +69,8 @@ def test_importance_weights_and_sampling_match_direct_computation(make_batch):
     expected_w = (p / p.min()) ** (-beta)  # (N P_i)^-beta normalised by its max
     np.random.seed(0)
     counts = torch.zeros(10)
-    for _ in range(200):
-        sample = rb.sample()
+    for _ in range(8):
+        sample = rb.sample(500)
         idx = sample.get("index")
         torch.testing.assert_close(
             sample.get("priority_weight").double(), expected_w[idx], rtol=1e-5, atol=1e-6

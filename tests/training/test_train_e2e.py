@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -98,13 +101,8 @@ def test_resume_restores_identical_counters_and_parameters(smoke_run: Path, tmp_
 
 def test_resume_continues_the_run(smoke_run: Path, tmp_path: Path):
     saved = load_checkpoint(smoke_run)["state"]
-    run_train(
-        tmp_path,
-        "experiment=smoke",
-        f"resume={smoke_run}",
-        "total_agent_steps=2048",
-        f"hydra.run.dir={tmp_path / 'b'}",
-    )
+    cfg = compose_train("experiment=smoke", f"resume={smoke_run}", "total_agent_steps=2048")
+    Trainer(cfg, tmp_path / "b").run()
     state = load_checkpoint(tmp_path / "b")["state"]
     assert state["agent_steps"] >= 2048 > saved["agent_steps"]
     assert state["updates"] > saved["updates"]
@@ -161,3 +159,70 @@ def test_learning_beats_random_on_a_tiny_map(tmp_path: Path, seed: int):
     print(f"greedy success {trained:.2f} vs random {random:.2f}; {state.graduations}")
     assert trained >= 0.8, (trained, state)
     assert random <= 0.5 and trained >= random + 0.4, (trained, random)
+
+
+def test_cli_resume_then_ctrl_c_stops_workers_and_saves(smoke_run: Path, tmp_path: Path):
+    """``resume=`` from the command line, then SIGINT to the whole process group (a terminal's
+    Ctrl-C): the run continues the smoke run's counters, stops cleanly, rc 0, no orphans."""
+    run_dir = tmp_path / "run"
+    env = {**os.environ, "WANDB_MODE": "offline"}
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "panama.train",
+            "experiment=smoke",
+            f"resume={smoke_run}",
+            "total_agent_steps=100000000",
+            f"hydra.run.dir={run_dir}",
+        ],
+        cwd=tmp_path,
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not (run_dir / "csv" / "scalars" / "train" / "loss.csv").is_file():
+            assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+            time.sleep(0.2)
+        os.killpg(proc.pid, signal.SIGINT)
+        rc = proc.wait(timeout=60)
+        assert rc == 0, proc.stderr.read()[-3000:]
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    events = [json.loads(line)["event"] for line in (run_dir / "events.jsonl").open()]
+    assert events[0] == "resumed" and events[-1] == "interrupted"
+    before, after = load_checkpoint(smoke_run)["state"], load_checkpoint(run_dir)["state"]
+    assert after["updates"] > before["updates"] and after["agent_steps"] > before["agent_steps"]
+    deadline = time.monotonic() + 15  # workers and the resource tracker wind down
+    while time.monotonic() < deadline:
+        left = subprocess.run(["pgrep", "-s", str(proc.pid)], capture_output=True, text=True)
+        if not left.stdout.strip():
+            break
+        time.sleep(0.2)
+    assert not left.stdout.strip(), subprocess.run(
+        ["ps", "-o", "pid,args", "-s", str(proc.pid)], capture_output=True, text=True
+    ).stdout
+
+
+def test_errors_in_the_loop_shut_workers_down(tmp_path: Path, monkeypatch):
+    cfg = compose_train("experiment=smoke")
+    trainer = Trainer(cfg, tmp_path / "run")
+    calls = {"n": 0}
+    original = trainer.train_iteration
+
+    def failing(batch):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise RuntimeError("boom")
+        return original(batch)
+
+    monkeypatch.setattr(trainer, "train_iteration", failing)
+    with pytest.raises(RuntimeError, match="boom"):
+        trainer.run()
+    assert not multiprocessing.active_children()
+    assert (tmp_path / "run" / "last.pt").is_file()

@@ -1,0 +1,166 @@
+"""Training throughput on this machine: collection, learner updates, and the loop's time split.
+
+    python benchmarks/bench_train.py                 # ~2 minutes on a 2-core box
+    python benchmarks/bench_train.py --seconds 20 --workers 1 2 4
+
+1. Collection: agent-steps/s of MultiAsyncCollector with 1 and 2 workers (and the in-process
+   Collector), stage-0 env (random-32-32-10, N=2, B=16 per worker), epsilon-greedy actor with the
+   default Q-network, no learning.
+2. Learner: updates/s at batch 64 (PRB sample + decode, Double-DQN loss, AdamW, clip, soft
+   update, priority update, beta step) on a buffer of real stage-0 transitions.
+3. Loop: the full Trainer (async collector, 2 workers, design defaults) for a fixed budget;
+   share of wall time per named timing block (collect = waiting for a batch).
+Prints markdown tables (docs/training.md quotes them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from torchrl._utils import timeit
+
+from panama.models import build_qnet, make_exploration, make_qvalue_policy
+from panama.training import TrainConfig, Trainer
+from panama.training.buffer import (
+    BufferConfig,
+    make_replay_buffer,
+    per_agent_transitions,
+    update_priorities,
+)
+from panama.training.checkpoint import observation_shape
+from panama.training.collector import (
+    CollectorConfig,
+    close_collector,
+    make_collector,
+    make_train_env,
+)
+from panama.training.curriculum import stage_env_config
+from panama.training.loss import (
+    AlgoConfig,
+    OptimConfig,
+    learn_step,
+    make_loss,
+    make_optimizer,
+    make_target_updater,
+)
+
+
+def _policy(cfg: TrainConfig):
+    return make_qvalue_policy(build_qnet(cfg.model, observation_shape(cfg.env)))
+
+
+def _stage0(cfg: TrainConfig):
+    return stage_env_config(cfg.env, cfg.curriculum.stages[0])
+
+
+def bench_collection(kind: str, workers: int, seconds: float, start_method: str) -> float:
+    cfg = TrainConfig()
+    actor, egreedy = make_exploration(_policy(cfg))
+    egreedy.eps.fill_(0.5)
+    ccfg = CollectorConfig(kind=kind, num_workers=workers, start_method=start_method)
+    col = make_collector(ccfg, _stage0(cfg), actor, seeds=list(range(1, workers + 1)))
+    n_agents = _stage0(cfg).num_agents
+    try:
+        it = iter(col)
+        for _ in range(3):  # warm-up (process start, first resets)
+            next(it)
+        frames, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            frames += next(it).numel()
+        return frames * n_agents / (time.perf_counter() - t0)
+    finally:
+        close_collector(col)
+
+
+def bench_learner(seconds: float, batch_size: int = 64) -> float:
+    cfg = TrainConfig()
+    policy = _policy(cfg)
+    algo = AlgoConfig(batch_size=batch_size)
+    loss = make_loss(policy, algo)
+    updater = make_target_updater(loss, algo)
+    opt = make_optimizer(loss.parameters(), OptimConfig())
+    rb, beta = make_replay_buffer(
+        BufferConfig(capacity=50_000), batch_size, observation_shape(cfg.env)
+    )
+    env = make_train_env(_stage0(cfg), 16, seed=7)
+    with torch.no_grad():
+        rb.extend(per_agent_transitions(env.rollout(200, break_when_any_done=False)))
+
+    def step() -> None:
+        sample = rb.sample()
+        learn_step(sample, loss, opt, updater, 1.0)
+        update_priorities(rb, sample)
+        beta.step()
+
+    for _ in range(10):
+        step()
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        step()
+        n += 1
+    return n / (time.perf_counter() - t0)
+
+
+def bench_loop(agent_steps: int, workers: int, start_method: str) -> dict[str, float]:
+    cfg = TrainConfig(total_agent_steps=agent_steps)
+    cfg.collector.num_workers = workers
+    cfg.collector.start_method = start_method
+    cfg.logger.backends = ["csv"]
+    cfg.logger.progress_bar = False
+    cfg.curriculum.eval_interval_agent_steps = agent_steps // 2
+    cfg.checkpoint.interval_agent_steps = 0
+    cfg.checkpoint.interval_minutes = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer = Trainer(cfg, Path(tmp))
+        t0 = time.perf_counter()
+        state = trainer.run()
+        wall = time.perf_counter() - t0
+    totals = timeit.todict(percall=False)
+    out = {k: v / wall for k, v in totals.items()}
+    out["wall_s"] = wall
+    out["agent_steps/s"] = state.agent_steps / wall
+    out["updates/s"] = state.updates / wall
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=15.0, help="per collection/learner case")
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--loop-agent-steps", type=int, default=150_000)
+    ap.add_argument("--start-method", default="fork", choices=["fork", "spawn"])
+    args = ap.parse_args()
+    print(f"torch threads {torch.get_num_threads()}, start method {args.start_method}\n")
+
+    print("| collector | workers | agent-steps/s |\n|---|---|---|")
+    rate = bench_collection("single", 1, args.seconds, args.start_method)
+    print(f"| Collector (in-process) | 0 | {rate:,.0f} |", flush=True)
+    for w in args.workers:
+        rate = bench_collection("async", w, args.seconds, args.start_method)
+        print(f"| MultiAsyncCollector | {w} | {rate:,.0f} |", flush=True)
+
+    ups = bench_learner(args.seconds)
+    print(
+        f"\n| learner | updates/s | transitions/s |\n|---|---|---|\n"
+        f"| batch 64 | {ups:.1f} | {ups * 64:,.0f} |",
+        flush=True,
+    )
+
+    loop = bench_loop(args.loop_agent_steps, 2, args.start_method)
+    print(
+        f"\nTrainer loop, 2 async workers, {args.loop_agent_steps:,} agent-steps in "
+        f"{loop['wall_s']:.0f} s: {loop['agent_steps/s']:,.0f} agent-steps/s, "
+        f"{loop['updates/s']:.1f} updates/s"
+    )
+    print("| block | share of wall time |\n|---|---|")
+    for name in ("collect", "store", "learn", "sync", "eval", "checkpoint"):
+        if name in loop:
+            print(f"| {name} | {loop[name]:.1%} |")
+
+
+if __name__ == "__main__":
+    main()
