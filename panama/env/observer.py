@@ -114,6 +114,8 @@ class Observer:
         self._index = torch.zeros(0, dtype=torch.int64, device=self.device)
         self._env_rows = torch.zeros(0, self.channels * self.v, dtype=torch.int64,
                                      device=self.device)
+        self._window_index = self.window_index
+        self.chunk = 512  # agents per gather + rank-test chunk (stays in L2 between the two)
 
     # ----------------------------------------------------------------------------------- spec
     def spec(self, batch_shape: torch.Size) -> Composite:
@@ -138,10 +140,13 @@ class Observer:
         self.static.copy_(static)
         self.dynamic[:, 0] = 0.0
         self.dynamic[:, 1] = -float(self.n)
-        self._index = torch.empty(batch, self.n, self.channels * self.v, dtype=torch.int64,
+        # int32 gather indices halve the index traffic (the buffer is far below 2^31 floats)
+        self._idx_dtype = torch.int32 if self._buffer.numel() < 2**31 else torch.int64
+        self._index = torch.empty(batch, self.n, self.channels * self.v, dtype=self._idx_dtype,
                                   device=self.device)
-        self._env_rows = torch.empty(batch, self.channels * self.v, dtype=torch.int64,
+        self._env_rows = torch.empty(batch, self.channels * self.v, dtype=self._idx_dtype,
                                      device=self.device)
+        self._window_index = self.window_index.to(self._idx_dtype)
         self._set_rows(torch.arange(batch, device=self.device),
                        torch.zeros(batch, dtype=torch.int64, device=self.device))
 
@@ -150,7 +155,8 @@ class Observer:
         stat = map_ids * (2 * self.plane)  # (R,)
         dyn = self.static.numel() + rows * (2 * self.plane)
         base = torch.stack([stat, dyn, dyn + self.plane, stat + self.plane], -1)  # (R, 4)
-        self._env_rows[rows] = (base.unsqueeze(-1) + self.dy_offsets).view(len(rows), -1)
+        rows_base = (base.unsqueeze(-1) + self.dy_offsets).view(len(rows), -1)
+        self._env_rows[rows] = rows_base.to(self._env_rows.dtype)
 
     def static_layers(self, blocked: torch.Tensor, sinr: torch.Tensor) -> torch.Tensor:
         """(P, H, W) bool obstacles, (P, H, W) float SINR in [0, 1] -> (P, 2, Hp, Wp) padded."""
@@ -231,17 +237,22 @@ class Observer:
         """
         b, n = cell.shape
         r, v = self.r, self.v
-        flat = self._buffer
-        top_left = take(self.window_index, cell).unsqueeze(-1)  # (B, N, 1) within a plane
+        a = b * n
         spatial = self._ring.take((b, n, self.channels, v, v), torch.float32, self.device)
-        rows_view = flat.as_strided((flat.numel() - v + 1, v), (1, 1))
-        index = torch.add(top_left, self._env_rows.unsqueeze(1), out=self._index)  # (B, N, 4V)
-        torch.index_select(rows_view, 0, index.view(-1), out=spatial.view(-1, v))
-        spatial[:, :, 1, r, r] = 0.0  # "other agents": not the observer itself
-        if self.exact_by_rank:
-            # -min_rank > 0.5 - rank  <=>  a higher-priority agent's path covers the cell
-            spatial[:, :, 2].gt_((0.5 - rank.to(torch.float32))[..., None, None])
-        else:
+        rows_view = self._buffer.as_strided((self._buffer.numel() - v + 1, v), (1, 1))
+        top_left = take(self._window_index, cell).unsqueeze(-1)  # (B, N, 1) within a plane
+        index = torch.add(top_left, self._env_rows.unsqueeze(1), out=self._index).view(a, -1)
+        out = spatial.view(a, self.channels, v, v)
+        thresh = (0.5 - rank.to(torch.float32)).view(a, 1, 1)
+        for lo in range(0, a, self.chunk):
+            hi = min(a, lo + self.chunk)
+            torch.index_select(rows_view, 0, index[lo:hi].reshape(-1),
+                               out=out[lo:hi].view(-1, v))
+            if self.exact_by_rank:
+                # -min_rank > 0.5 - rank  <=>  a higher-priority agent's path covers the cell
+                out[lo:hi, 2].gt_(thresh[lo:hi])
+        out[:, 1, r, r] = 0.0  # "other agents": not the observer itself
+        if not self.exact_by_rank:
             spatial[:, :, 2].zero_()
             self._mark_pairwise(spatial[:, :, 2], cell, plan, rank)
         return spatial, self._vector(cell, goal, on_goal, plan)
