@@ -303,7 +303,7 @@ class PanamaEnv(EnvBase):
         if self._links is not None:
             flat = map_base + new_cell  # (B, N)
             link = tuple(take(t.view(-1), flat) for t in self._links)
-        terms = self._reward.terms(
+        terms, total = self._reward.terms(
             first_arrival=on_goal & ~s.reached, blocked=blocked, dist_before=s.d,
             dist_after=d_new, path_conflict=conflict,
             sinr_after=None if link is None else link[0])
@@ -318,7 +318,7 @@ class PanamaEnv(EnvBase):
             s.sinr_sum = s.sinr_sum + link[1].sum(-1, dtype=torch.float64)
             s.sinr_min = torch.minimum(s.sinr_min, link[1].amin(-1))
             s.blackout_steps = s.blackout_steps + link[3].sum(-1)
-        return self._output(step=(terms, blocked, conflict, link))
+        return self._output(step=(terms, total, blocked, conflict, link))
 
     # -------------------------------------------------------------------------------- output
     def _output(self, step: tuple | None) -> TensorDictBase:
@@ -340,7 +340,7 @@ class PanamaEnv(EnvBase):
                 flat = s.map_id.unsqueeze(-1) * (self.height * self.width) + s.cell
                 link = tuple(take(t.view(-1), flat) for t in self._links)
         else:
-            terms, blocked, conflict, link = step
+            terms, total, blocked, conflict, link = step
             terminated = s.on_goal.all(-1, keepdim=True)  # (B, 1)
             truncated = (s.t.unsqueeze(-1) >= self.cfg.max_steps) & ~terminated
             if self._stage_pending:
@@ -361,7 +361,7 @@ class PanamaEnv(EnvBase):
             "done": flags[0], "terminated": flags[1], "truncated": flags[2],
         }
         if step is not None:
-            agents["reward"] = torch.stack(list(terms.values())).sum(0).view(*lead, 1)
+            agents["reward"] = total.view(*lead, 1)
         episode = {k: v.view(*bs, 1) for k, v in episode_values(s, self.cfg.network).items()}
         return new(
             {keys.AGENTS: new(agents, batch_size=lead, device=dev),

@@ -48,8 +48,8 @@ class RewardFn:
         dist_after: torch.Tensor,
         path_conflict: torch.Tensor,
         sinr_after: torch.Tensor | None,
-    ) -> dict[str, torch.Tensor]:
-        """All weighted terms, each (B, N) float32.
+    ) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        """All weighted terms and their sum.
 
         Args:
             first_arrival: (B, N) bool, on the goal now and never before in the episode.
@@ -57,28 +57,30 @@ class RewardFn:
             dist_before, dist_after: (B, N) int distance to the goal at s and s'.
             path_conflict: (B, N) bool.
             sinr_after: (B, N) float normalized SINR at the new cell, or None (network off).
+
+        Returns:
+            {name: (B, N) float32} in ``keys.REWARD_TERM_NAMES`` order (views of one tensor),
+            and the (B, N) float32 total.
         """
         c = self.cfg
-        f32 = torch.float32
-        d0, d1 = dist_before.to(f32), dist_after.to(f32)
-        terms = {
-            keys.TERM_GOAL: first_arrival.to(f32) * c.goal,
-            keys.TERM_TIME: torch.full_like(d0, c.time),
-            keys.TERM_COLLISION: blocked.to(f32) * c.collision,
-            # γΦ(s') − Φ(s) with Φ = −β·d
-            keys.TERM_PBRS: c.pbrs_beta * (d0 - c.gamma * d1),
-            keys.TERM_PATH_CONFLICT: path_conflict.to(f32) * c.path_conflict,
-        }
+        out = torch.empty(len(keys.REWARD_TERM_NAMES), *blocked.shape, device=blocked.device)
+        goal, time, collision, pbrs, conflict, network = out.unbind(0)
+        torch.mul(first_arrival, c.goal, out=goal)
+        time.fill_(c.time)
+        torch.mul(blocked, c.collision, out=collision)
+        # γΦ(s') − Φ(s) with Φ = −β·d, i.e. β·(d − γ·d')
+        pbrs.copy_(dist_before).sub_(dist_after, alpha=c.gamma).mul_(c.pbrs_beta)
+        torch.mul(path_conflict, c.path_conflict, out=conflict)
         if self.network and sinr_after is not None:
-            terms[keys.TERM_NETWORK] = (1.0 - sinr_after.to(f32)) * c.network
+            torch.mul(sinr_after, -c.network, out=network).add_(c.network)
         else:
-            terms[keys.TERM_NETWORK] = torch.zeros_like(d0)
-        return terms
+            network.zero_()
+        return dict(zip(keys.REWARD_TERM_NAMES, out.unbind(0), strict=True)), out.sum(0)
 
     def zero_terms(self, batch: int, device: torch.device | str) -> dict[str, torch.Tensor]:
         """(B, N) zeros for every term (the reset output)."""
-        return {name: torch.zeros(batch, self.n, device=device)
-                for name in keys.REWARD_TERM_NAMES}
+        zeros = torch.zeros(len(keys.REWARD_TERM_NAMES), batch, self.n, device=device)
+        return dict(zip(keys.REWARD_TERM_NAMES, zeros.unbind(0), strict=True))
 
 
 __all__ = ["RewardFn"]
