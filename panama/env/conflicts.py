@@ -6,15 +6,21 @@ Rules, applied to a fixed point:
    an agent that stays holds its cell against every mover.
 3. Swap (two agents trading cells): both stay (the lower-priority one by rule, the higher one
    because its target is then held by a staying agent).
-4. Steps 2-3 repeat until no agent loses: a blocked chain cascades backwards, while following
+4. Repeat 2-3 until no agent loses: a blocked chain cascades backwards, while following
    (moving into a cell that is being vacated) and rotations of three or more agents are allowed.
 
-A reverted move is never re-granted, which is safe: a cell claimed by a mover is lost to a later
-stay only when its current occupant stays, and then every claimant loses it. Each round turns
-at least one mover into a stayer, so there are at most N rounds.
+How the fixed point is computed (no data-dependent loop): swaps and vertex conflicts are settled
+once, then every remaining mover points at the agent that occupies its target (or at "empty").
+A reverted move is never re-granted, and after the vertex round each target has a single
+claimant, so the only further losses are cascades along these pointers: a mover succeeds iff its
+chain does not end at a staying agent (it ends at an empty cell, or in a rotation). Pointer
+doubling resolves all chains in ceil(log2(N + 2)) gathers. This equals iterating "find losers,
+revert them" to convergence (a property test checks it against such a reference).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import torch
@@ -119,25 +125,29 @@ def resolve_conflicts(
         claim = torch.full((b, cells), _FREE_KEY, dtype=torch.int64, device=dev)
     moving = target != cell  # (B, N) bool
 
-    occ.scatter_(1, cell, torch.arange(n, device=dev).expand(b, n))
-    occupant = occ.gather(1, target)  # (B, N) agent on the target cell now, or -1 (or self)
+    ids = torch.arange(n, device=dev).expand(b, n)
+    occ.scatter_(1, cell, ids)
+    occupant = occ.gather(1, target)  # (B, N) agent on the target cell now, or -1 (self: stay)
     occ.scatter_(1, cell, -1)
-    # A swap never dissolves on its own (both agents only lose moves), so detect it once.
-    # The occupant of a moving agent's target is another agent (or nobody: index clamped to 0).
-    swap = moving & (occupant >= 0) & (target.gather(1, occupant.clamp(min=0)) == cell)
-    moving = moving & ~swap
-    target = torch.where(swap, cell, target)
+    # Swaps: a's target is b's cell and b's target is a's cell (index clamped when empty).
+    moving &= ~((occupant >= 0) & (target.gather(1, occupant.clamp(min=0)) == cell))
+    target = torch.where(moving, target, cell)
 
-    for _ in range(n + 1):
-        key = torch.where(moving, rank, -1)  # stayers hold their own cell against every mover
-        claim.scatter_reduce_(1, target, key, reduce="amin")
-        lose = moving & (claim.gather(1, target) != key)
-        claim.scatter_(1, target, _FREE_KEY)
-        if not bool(lose.any()):
-            break
-        moving = moving & ~lose
-        target = torch.where(lose, cell, target)
-    return target
+    # Vertex round: stayers hold their own cell (key -1), else the best rank wins the cell.
+    key = torch.where(moving, rank, -1)
+    claim.scatter_reduce_(1, target, key, reduce="amin")
+    moving &= claim.gather(1, target) == key
+    claim.scatter_(1, target, _FREE_KEY)
+
+    # Cascades: follow "the agent on my target" pointers; n = empty cell, n + 1 = a stayer.
+    empty, stay = n, n + 1
+    nxt = torch.where(occupant >= 0, occupant, empty)
+    nxt = torch.where(moving, nxt, stay)
+    nxt = torch.cat([nxt, torch.tensor([[empty, stay]], device=dev).expand(b, 2)], 1)
+    for _ in range(max(1, math.ceil(math.log2(n + 2)))):
+        nxt = nxt.gather(1, nxt)
+    moving &= nxt[:, :n] != stay
+    return torch.where(moving, target, cell)
 
 
 __all__ = ["action_deltas", "bumped_targets", "move_table", "resolve_conflicts", "resolve_moves"]
