@@ -183,14 +183,19 @@ class PanamaEnv(EnvBase):
         self._state = None  # every env starts a new episode at the next reset
 
     # ------------------------------------------------------------------------------- stages
-    def set_stage(self, **changes: Any) -> EnvConfig:
+    def set_stage(self, max_steps: int | None = None, **changes: Any) -> EnvConfig:
         """Change knobs that keep the specs, e.g. ``max_steps``, ``map``, ``swap_fraction``.
+
+        ``max_steps`` may be given positionally, e.g. through a multi-process collector's
+        ``map_fn("env.set_stage", list_of_args=[(300,)] * workers)``.
 
         ``max_steps`` and reward weights apply at once. A change of map/pool/instances takes
         effect at the next reset: the next step truncates every running episode. Fields that
         change specs (num_agents, fov_radius, waypoints, comm_steps, comm_range_factor, network)
         raise ValueError: build a new env. Returns the new config.
         """
+        if max_steps is not None:
+            changes["max_steps"] = max_steps
         for name in _FIXED_FIELDS:
             if name in changes and changes[name] != getattr(self.cfg, name):
                 raise ValueError(f"{name} changes the specs; build a new PanamaEnv instead")

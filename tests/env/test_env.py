@@ -159,7 +159,7 @@ def test_scenario_first_n_agents(movingai_dir):
 def test_set_stage_max_steps_and_map_change():
     env = PanamaEnv(EnvConfig(num_agents=2, max_steps=100), batch_size=[2])
     td = env.reset()
-    env.set_stage(max_steps=2)
+    assert env.set_stage(2).max_steps == 2 and env.max_steps == 2
     td = env.rand_step(td)["next"]
     assert env.rand_step(td)["next", "truncated"].all()
     with pytest.raises(ValueError, match="new PanamaEnv"):
