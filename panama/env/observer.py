@@ -115,7 +115,7 @@ class Observer:
         self._env_rows = torch.zeros(0, self.channels * self.v, dtype=torch.int64,
                                      device=self.device)
         self._window_index = self.window_index
-        self.chunk = 1024  # agents per gather + rank-test chunk (stays in L2 between the two)
+        self.chunk = 4096  # agents per gather + rank-test chunk (bounds the chunk's working set)
 
     # ----------------------------------------------------------------------------------- spec
     def spec(self, batch_shape: torch.Size) -> Composite:
