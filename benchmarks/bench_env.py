@@ -73,33 +73,33 @@ def ensure_pogema_venv() -> Path:
     return python
 
 
-def bench_panama(path: Path, agents: int, batch: int, steps: int, repeats: int,
-                 raw: bool = False) -> float:
-    """Best agent-steps/s of ``env.step`` (TorchRL API) or of the raw ``env._step``."""
-    cfg = EnvConfig(map=str(path), num_agents=agents, max_steps=10**9)
-    env = PanamaEnv(cfg, batch_size=[batch], seed=0)
-    td = env.reset()
-    gen = torch.Generator().manual_seed(0)
-    actions = [torch.randint(0, 5, (batch, agents), generator=gen) for _ in range(32)]
-    shape = (batch, agents)
+class PanamaRun:
+    """One PanamaEnv with random actions; ``time()`` returns agent-steps/s of one timed chunk."""
 
-    def run(n: int) -> None:
-        nonlocal td
+    def __init__(self, path: Path, agents: int, batch: int, raw: bool = False) -> None:
+        cfg = EnvConfig(map=str(path), num_agents=agents, max_steps=10**9)
+        self.env = PanamaEnv(cfg, batch_size=[batch], seed=0)
+        self.td = self.env.reset()
+        gen = torch.Generator().manual_seed(0)
+        self.actions = [torch.randint(0, 5, (batch, agents), generator=gen) for _ in range(32)]
+        self.agents, self.batch, self.raw = agents, batch, raw
+        self.run(10)  # warm-up
+
+    def run(self, n: int) -> None:
+        env, shape = self.env, (self.batch, self.agents)
         for i in range(n):
-            if raw:
-                env._step(TensorDict({"agents": TensorDict({"action": actions[i % 32]},
-                                                           batch_size=shape)}, batch_size=[batch]))
+            if self.raw:
+                env._step(TensorDict({"agents": TensorDict({"action": self.actions[i % 32]},
+                                                           batch_size=shape)},
+                                     batch_size=[self.batch]))
             else:
-                td["agents", "action"] = actions[i % 32]
-                td = env.step(td)["next"]
+                self.td["agents", "action"] = self.actions[i % 32]
+                self.td = env.step(self.td)["next"]
 
-    run(10)  # warm-up
-    best = 0.0
-    for _ in range(repeats):
+    def time(self, steps: int) -> float:
         t0 = time.perf_counter()
-        run(steps)
-        best = max(best, steps * batch * agents / (time.perf_counter() - t0))
-    return best
+        self.run(steps)
+        return steps * self.batch * self.agents / (time.perf_counter() - t0)
 
 
 def bench_pogema(python: Path, path: Path, agents: int, steps: int, repeats: int) -> float:
@@ -133,17 +133,26 @@ def main() -> None:
         for name in args.maps:
             path = map_file(name, Path(tmp))
             for n in args.agents:
-                peer = None if python is None else bench_pogema(python, path, n, args.steps,
-                                                                args.repeats)
                 cells = make_map(str(path)).blocked.size
                 for b in args.batch or [default_batch(n, cells)]:
-                    ours = bench_panama(path, n, b, args.steps, args.repeats)
-                    line = f"{name:24s} {n:4d} {b:4d} {ours:10.0f} {ours * obs_bytes / 1e9:6.2f}"
+                    # alternate PanamaEnv and POGEMA chunks so both see the same machine load
+                    ours, raw, peer = PanamaRun(path, n, b), None, 0.0
                     if args.raw:
-                        line += f" {bench_panama(path, n, b, args.steps, args.repeats, True):10.0f}"
-                    if peer is not None:
-                        line += f" {peer:10.0f} {ours / peer:6.1f}"
+                        raw = PanamaRun(path, n, b, raw=True)
+                    best = best_raw = 0.0
+                    for _ in range(args.repeats):
+                        best = max(best, ours.time(args.steps))
+                        if raw is not None:
+                            best_raw = max(best_raw, raw.time(args.steps))
+                        if python is not None:
+                            peer = max(peer, bench_pogema(python, path, n, args.steps, 1))
+                    line = f"{name:24s} {n:4d} {b:4d} {best:10.0f} {best * obs_bytes / 1e9:6.2f}"
+                    if raw is not None:
+                        line += f" {best_raw:10.0f}"
+                    if python is not None:
+                        line += f" {peer:10.0f} {best / peer:6.1f}"
                     print(line, flush=True)
+                    del ours, raw
 
 
 if __name__ == "__main__":
