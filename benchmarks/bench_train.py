@@ -27,6 +27,7 @@ from panama.models import build_qnet, make_exploration, make_qvalue_policy
 from panama.training import TrainConfig, Trainer
 from panama.training.buffer import (
     BufferConfig,
+    bytes_per_transition,
     make_replay_buffer,
     per_agent_transitions,
     update_priorities,
@@ -105,6 +106,22 @@ def bench_learner(seconds: float, batch_size: int = 64) -> float:
     return n / (time.perf_counter() - t0)
 
 
+def bench_memory() -> tuple[float, float]:
+    """Bytes per stored transition (compact and float32) on real stage-0 transitions."""
+    cfg = TrainConfig()
+    env = make_train_env(_stage0(cfg), 8, seed=3)
+    with torch.no_grad():
+        items = per_agent_transitions(env.rollout(32, break_when_any_done=False))
+    out = []
+    for compact in (True, False):
+        rb, _ = make_replay_buffer(
+            BufferConfig(capacity=len(items), compact=compact), 64, observation_shape(cfg.env)
+        )
+        rb.extend(items)
+        out.append(bytes_per_transition(rb))
+    return out[0], out[1]
+
+
 def bench_loop(agent_steps: int, workers: int, start_method: str) -> dict[str, float]:
     cfg = TrainConfig(total_agent_steps=agent_steps)
     cfg.collector.num_workers = workers
@@ -142,6 +159,15 @@ def main() -> None:
     for w in args.workers:
         rate = bench_collection("async", w, args.seconds, args.start_method)
         print(f"| MultiAsyncCollector | {w} | {rate:,.0f} |", flush=True)
+
+    compact, full = bench_memory()
+    cap = TrainConfig().buffer.capacity
+    print(
+        f"\n| storage | bytes/transition | {cap / 1e6:.0f}M-transition buffer |\n|---|---|---|\n"
+        f"| compact (bits + uint8 SINR + fp16) | {compact:,.0f} | {compact * cap / 2**30:.2f} GiB |\n"
+        f"| float32 | {full:,.0f} | {full * cap / 2**30:.2f} GiB |",
+        flush=True,
+    )
 
     ups = bench_learner(args.seconds)
     print(

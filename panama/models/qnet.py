@@ -34,6 +34,9 @@ class QNetConfig:
         vector_hidden: hidden widths of the vector-stream MLP (its last width is the embedding).
         head_hidden: hidden widths of the merged Q-head before the final 5-action layer.
         activation: nonlinearity after every hidden layer (``relu``, ``elu``, ``leaky_relu``).
+        vector_signs: also feed sign(vector) to the vector stream. The env scales offsets by
+            1/max(H, W), so the next waypoint's direction is a +-1/32 input on a 32x32 map and
+            +-1/161 on the warehouse; its sign carries the direction at any map size.
         num_actions: size of the categorical action space (0 stay, 1 up, 2 down, 3 left, 4 right).
     """
 
@@ -43,6 +46,7 @@ class QNetConfig:
     vector_hidden: list[int] = field(default_factory=lambda: [64, 64])
     head_hidden: list[int] = field(default_factory=lambda: [256])
     activation: str = "relu"
+    vector_signs: bool = True
     num_actions: int = 5
 
     def __post_init__(self) -> None:
@@ -83,12 +87,13 @@ class DualStreamQNet(nn.Module):
             layers += [nn.Conv2d(channels, out_ch, 3, stride=stride, padding=1), act()]
             channels, height, width = out_ch, _conv_out(height, stride), _conv_out(width, stride)
         self.spatial = nn.Sequential(*layers, nn.Flatten())
-        self.vector = _mlp(vector_dim, cfg.vector_hidden, act, final_act=True)
+        self.vector_signs = cfg.vector_signs
+        vector_in = 2 * vector_dim if cfg.vector_signs else vector_dim
+        self.vector = _mlp(vector_in, cfg.vector_hidden, act, final_act=True)
         merged = channels * height * width + cfg.vector_hidden[-1]
-        self.head = nn.Sequential(
-            _mlp(merged, cfg.head_hidden, act, final_act=True),
-            nn.Linear(cfg.head_hidden[-1] if cfg.head_hidden else merged, cfg.num_actions),
-        )
+        self.head = _mlp(merged, cfg.head_hidden, act, final_act=True)
+        hidden = cfg.head_hidden[-1] if cfg.head_hidden else merged
+        self.q_out = nn.Linear(hidden, cfg.num_actions)
         self.spatial_shape = tuple(spatial_shape)
         self.vector_dim = vector_dim
         self.reset_parameters()
@@ -104,7 +109,10 @@ class DualStreamQNet(nn.Module):
         lead = spatial.shape[: -len(self.spatial_shape)]
         s = spatial.reshape(-1, *self.spatial_shape)  # (L, C, V, V)
         v = vector.reshape(-1, self.vector_dim)  # (L, D)
-        q = self.head(torch.cat([self.spatial(s), self.vector(v)], dim=-1))  # (L, A)
+        if self.vector_signs:
+            v = torch.cat([v, torch.sign(v)], dim=-1)  # (L, 2D)
+        z = self.head(torch.cat([self.spatial(s), self.vector(v)], dim=-1))  # (L, hidden)
+        q = self.q_out(z)  # (L, A)
         return q.reshape(*lead, q.shape[-1])
 
 

@@ -6,6 +6,7 @@ into a greedy policy plus the env config it was trained on (for evaluation).
 
 from panama.training.checkpoint import load_policy
 from panama.training.config import CONFIG_GROUPS, TrainConfig
-from panama.training.trainer import Trainer, TrainState, train
+from panama.training.run_state import TrainState
+from panama.training.trainer import Trainer, train
 
 __all__ = ["CONFIG_GROUPS", "TrainConfig", "TrainState", "Trainer", "load_policy", "train"]

@@ -11,11 +11,8 @@ from __future__ import annotations
 
 import logging
 import random
-import signal
-import threading
 import time
-from collections import deque
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -26,8 +23,7 @@ from torchrl._utils import timeit
 from torchrl.collectors import BaseCollector
 
 from panama.env import EnvConfig, make_env
-from panama.models import build_qnet, make_exploration, make_qvalue_policy
-from panama.training.buffer import make_replay_buffer, per_agent_transitions, update_priorities
+from panama.training.buffer import make_replay_buffer, per_agent_transitions
 from panama.training.checkpoint import (
     LAST,
     load_checkpoint,
@@ -46,36 +42,11 @@ from panama.training.collector import (
 )
 from panama.training.config import TrainConfig, flat_hparams
 from panama.training.curriculum import greedy_evaluation, stage_env_config
-from panama.training.loss import learn_step, make_loss, make_optimizer, make_target_updater
+from panama.training.learner import Learner
 from panama.training.run_logger import RunLogger, git_revision
-from panama.training.schedules import LinearSchedule
+from panama.training.run_state import EpisodeStats, StopSignals, TrainState, resolve_device
 
 log = logging.getLogger("panama.training")
-
-
-@dataclass
-class TrainState:
-    """Counters of a run (all saved in checkpoints). Agent-steps = env-steps x agents."""
-
-    agent_steps: int = 0
-    env_steps: int = 0
-    updates: int = 0
-    batches: int = 0
-    episodes: int = 0
-    stage: int = 0
-    stage_agent_steps: int = 0
-    stage_updates: int = 0
-    last_eval_stage_agent_steps: int = 0
-    collector_generation: int = 0
-    update_carry: float = 0.0
-    wall_s: float = 0.0
-    graduations: list[dict[str, Any]] = field(default_factory=list)
-
-
-def resolve_device(name: str) -> torch.device:
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
 
 
 class Trainer:
@@ -92,18 +63,9 @@ class Trainer:
         self.device = resolve_device(cfg.device)
         self.state = TrainState(stage=cfg.curriculum.start_stage)
         self.obs = observation_shape(cfg.env)
-        a = cfg.algo
-        # model: the shared Q-network, its greedy policy and the epsilon-greedy actor
-        self.qnet = build_qnet(cfg.model, self.obs).to(self.device)
-        self.policy = make_qvalue_policy(self.qnet, cfg.model.num_actions)
-        self.actor, self.egreedy = make_exploration(
-            self.policy, a.eps_init, a.eps_end, a.eps_anneal_agent_steps, cfg.model.num_actions
-        )
-        self.eps_schedule = LinearSchedule(a.eps_init, a.eps_end, a.eps_anneal_agent_steps)
-        # loss, target updater, optimizer
-        self.loss = make_loss(self.policy, a)
-        self.target_updater = make_target_updater(self.loss, a)
-        self.optimizer = make_optimizer(self.loss.parameters(), cfg.optim)
+        # model, loss, target updater, optimizer (panama.training.learner)
+        self.learner = Learner(cfg, self.obs, self.device)
+        self.policy = self.learner.policy
         # logger
         self.run_dir.mkdir(parents=True, exist_ok=True)
         (self.run_dir / "git_revision.txt").write_text(git_revision() + "\n")
@@ -116,11 +78,10 @@ class Trainer:
         self.collector: BaseCollector | None = None
         self.env_cfg: EnvConfig = stage_env_config(cfg.env, cfg.curriculum.stages[self.state.stage])
         self._beta_state: dict[str, Any] | None = None
-        self._recent: deque[float] = deque(maxlen=cfg.logger.episode_window)
-        self._episode_sums: dict[str, float] = {}
+        self.episodes = EpisodeStats(cfg.logger.episode_window)
+        self.stop = StopSignals()
         self._last_ckpt = (0, time.monotonic())
         self._t_start = time.monotonic()
-        self._stop_requested = False
         if cfg.resume:
             self.restore(cfg.resume)
 
@@ -135,37 +96,20 @@ class Trainer:
         s.env_steps += batch.numel()
         s.agent_steps += transitions.shape[0]
         s.stage_agent_steps += transitions.shape[0]
-        losses, grads = [], []
+        due = self._updates_due(transitions.shape[0])
         with timeit("learn"):
-            for _ in range(self._updates_due(transitions.shape[0])):
-                sample = self.rb.sample().to(self.device)
-                loss, grad = learn_step(
-                    sample,
-                    self.loss,
-                    self.optimizer,
-                    self.target_updater,
-                    self.cfg.optim.max_grad_norm,
-                )
-                update_priorities(self.rb, sample)  # p = (|delta| + eps) ** alpha
-                self.beta.step()
-                losses.append(loss)
-                grads.append(grad)
-        s.updates += len(losses)
-        s.stage_updates += len(losses)
-        self.egreedy.eps.fill_(self.eps_schedule(s.agent_steps))
+            learned = self.learner.learn(self.rb, self.beta, due)
+        s.updates += due
+        s.stage_updates += due
+        self.learner.set_epsilon(s.agent_steps)
         with timeit("sync"):
             if s.batches % self.cfg.collector.weight_sync_interval == 0:
-                push_weights(self.collector, self.actor)
-        out = {
-            "train/updates_in_batch": float(len(losses)),
-            "train/epsilon": self.epsilon,
+                push_weights(self.collector, self.learner.actor)
+        return learned | {
+            "train/updates_in_batch": float(due),
+            "train/epsilon": self.learner.epsilon,
             "train/beta": float(self.rb.sampler.beta),
         }
-        if losses:
-            out.update(
-                {"train/loss": float(np.mean(losses)), "train/grad_norm": float(np.mean(grads))}
-            )
-        return out
 
     def _updates_due(self, new_transitions: int) -> int:
         """Learning steps owed for ``new_transitions`` at ``algo.replay_ratio`` (after warm-up)."""
@@ -178,10 +122,6 @@ class Trainer:
         self.state.update_carry -= due
         return due
 
-    @property
-    def epsilon(self) -> float:
-        return float(self.egreedy.eps)
-
     # ------------------------------------------------------------------------ the stages
     def run(self) -> TrainState:
         """Train stage after stage until the stop stage graduates or a budget runs out.
@@ -189,53 +129,38 @@ class Trainer:
         SIGINT/SIGTERM (Ctrl-C, a scheduler's kill) ask for a stop: the current iteration
         ends, workers shut down, ``last.pt`` is written. A second signal stops at once.
         """
-        cur = self.cfg.curriculum
         self.logger.progress(self.cfg.total_agent_steps, self.state.agent_steps)
-        handlers = self._install_stop_handlers()
-        try:
-            while True:
-                k = self.state.stage
-                graduated = any(g["stage"] == k for g in self.state.graduations)
-                outcome = "graduated" if graduated else self._run_stage(k)
-                advance = outcome == "graduated" or (outcome == "budget" and cur.advance_on_budget)
-                if outcome == "interrupted":
-                    self.logger.event("interrupted", self.state.agent_steps, stage=k)
-                    break
-                if not advance or k >= cur.last_stage:
-                    self.logger.event("run_end", self.state.agent_steps, reason=outcome, stage=k)
-                    break
-                self._next_stage()
-        except KeyboardInterrupt:
-            self.logger.event("interrupted", self.state.agent_steps, stage=self.state.stage)
-        finally:
-            close_collector(self.collector)
-            self.collector = None
-            self.save()
-            self.logger.close()
-            for sig, handler in handlers.items():
-                signal.signal(sig, handler)
+        with self.stop:
+            try:
+                self._run_stages()
+            except KeyboardInterrupt:
+                self.logger.event("interrupted", self.state.agent_steps, stage=self.state.stage)
+            finally:
+                close_collector(self.collector)
+                self.collector = None
+                self.save()
+                self.logger.close()
         return self.state
 
-    def _install_stop_handlers(self) -> dict[int, Any]:
-        if threading.current_thread() is not threading.main_thread():
-            return {}
-        return {
-            sig: signal.signal(sig, self._request_stop) for sig in (signal.SIGINT, signal.SIGTERM)
-        }
-
-    def _request_stop(self, signum: int, frame: Any) -> None:
-        if self._stop_requested:
-            raise KeyboardInterrupt  # second signal: stop now
-        self._stop_requested = True
-        log.info("signal %d: stopping after this iteration (again to stop now)", signum)
+    def _run_stages(self) -> None:
+        cur = self.cfg.curriculum
+        while True:
+            k = self.state.stage
+            graduated = any(g["stage"] == k for g in self.state.graduations)
+            outcome = "graduated" if graduated else self._run_stage(k)
+            if outcome == "interrupted":
+                self.logger.event("interrupted", self.state.agent_steps, stage=k)
+                return
+            advance = outcome == "graduated" or (outcome == "budget" and cur.advance_on_budget)
+            if not advance or k >= cur.last_stage:
+                self.logger.event("run_end", self.state.agent_steps, reason=outcome, stage=k)
+                return
+            self._next_stage()
 
     def _next_stage(self) -> None:
-        s = self.state
-        s.stage += 1
-        s.stage_agent_steps = s.stage_updates = s.last_eval_stage_agent_steps = 0
-        s.update_carry = 0.0
-        self._recent.clear()
-        self.env_cfg = stage_env_config(self.cfg.env, self.cfg.curriculum.stages[s.stage])
+        self.state.enter_next_stage()
+        self.episodes.new_stage()
+        self.env_cfg = stage_env_config(self.cfg.env, self.cfg.curriculum.stages[self.state.stage])
 
     def _run_stage(self, k: int) -> str:
         cfg, s = self.cfg, self.state
@@ -270,7 +195,7 @@ class Trainer:
         # collector: workers get a copy of the actor; fresh env seeds per (stage, generation)
         s.collector_generation += 1
         seeds = worker_seeds(cfg.seed, k, s.collector_generation, cfg.collector.num_workers)
-        self.collector = make_collector(cfg.collector, self.env_cfg, self.actor, seeds)
+        self.collector = make_collector(cfg.collector, self.env_cfg, self.learner.actor, seeds)
         try:
             batches = iter(self.collector)
             while True:
@@ -280,7 +205,7 @@ class Trainer:
                 outcome = self._after_iteration(batch, metrics, eval_env, k)
                 if outcome:
                     return outcome
-                if self._stop_requested:
+                if self.stop.requested:
                     return "interrupted"
         finally:
             close_collector(self.collector)
@@ -301,14 +226,11 @@ class Trainer:
         cfg, s = self.cfg, self.state
         episodes = finished_episodes(batch)
         s.episodes += episodes.shape[0]
-        self._recent.extend(episodes.get("success").tolist())
-        for key, value in episodes.items():
-            self._episode_sums[key] = self._episode_sums.get(key, 0.0) + float(value.sum())
-        self._episode_sums["count"] = self._episode_sums.get("count", 0.0) + episodes.shape[0]
-        recent = float(np.mean(self._recent)) if self._recent else 0.0
+        self.episodes.add(episodes)
+        recent = self.episodes.recent_success
         self.logger.advance(
             batch.numel() * self.env_cfg.num_agents,
-            eps=f"{self.epsilon:.3f}",
+            eps=f"{self.learner.epsilon:.3f}",
             succ=f"{recent:.2f}",
             stage=k,
             upd=s.updates,
@@ -337,10 +259,7 @@ class Trainer:
         return self._budget_left()
 
     def _log_train(self, metrics: dict[str, float], recent: float) -> None:
-        s, sums = self.state, self._episode_sums
-        count = sums.pop("count", 0.0)
-        episode = {f"episode/{k}": v / count for k, v in sums.items()} if count else {}
-        self._episode_sums = {}
+        s, episode = self.state, self.episodes.flush()
         wall = time.monotonic() - self._t_start
         times = timeit.todict(percall=False, prefix="time")
         self.logger.scalars(
@@ -388,16 +307,16 @@ class Trainer:
 
     def state_dict(self) -> dict[str, Any]:
         state = asdict(self.state) | {"wall_s": self._wall()}
-        return model_payload(self.cfg.model, self.env_cfg) | {
-            "model": self.qnet.state_dict(),
-            "loss": self.loss.state_dict(),  # online + target network, gamma
-            "optimizer": self.optimizer.state_dict(),
-            "actor": self.actor.state_dict(),  # eps (and eps_init / eps_end) buffers
-            "beta_scheduler": None if self.beta is None else self.beta.state_dict(),
-            "state": state,
-            "rng": rng_state(),
-            "config": asdict(self.cfg),
-        }
+        return (
+            model_payload(self.cfg.model, self.env_cfg)
+            | self.learner.state_dict()
+            | {
+                "beta_scheduler": None if self.beta is None else self.beta.state_dict(),
+                "state": state,
+                "rng": rng_state(),
+                "config": asdict(self.cfg),
+            }
+        )
 
     def save(self, path: Path | None = None) -> Path:
         with timeit("checkpoint"):
@@ -408,10 +327,7 @@ class Trainer:
     def restore(self, path: str | Path) -> None:
         """Continue from a checkpoint: weights, optimizer, schedules, counters, stage, RNG."""
         payload = load_checkpoint(path)
-        self.loss.load_state_dict(payload["loss"])
-        self.qnet.load_state_dict(payload["model"])
-        self.optimizer.load_state_dict(payload["optimizer"])
-        self.actor.load_state_dict(payload["actor"])
+        self.learner.load_state_dict(payload)
         self.state = TrainState(**payload["state"])
         self._beta_state = payload["beta_scheduler"] if self.state.stage_agent_steps else None
         set_rng_state(payload["rng"])

@@ -38,7 +38,7 @@ def _actor():
 @pytest.mark.parametrize("kind", ["async", "single"])
 def test_weights_and_epsilon_travel_only_with_the_push(kind: str):
     actor, egreedy, policy = _actor()
-    head = policy[0].module.head[-1]  # the final Q layer
+    head = policy[0].module.q_out  # the final Q layer
     cfg = CollectorConfig(
         kind=kind, num_workers=2, envs_per_worker=4, frames_per_batch=24, start_method="fork"
     )

@@ -1,0 +1,169 @@
+"""Greedy success vs agent-steps on curriculum stages 0-1, plotted to docs/img/.
+
+    # train ``experiment=learning_curve`` for 15 minutes (SIGTERM at the deadline), then plot
+    python benchmarks/learning_curve.py --minutes 15 --run-dir /tmp/lc
+    # plot (and tabulate) a run that already exists, e.g. one started with nohup
+    python benchmarks/learning_curve.py --run-dir outputs/2026-12-12/07-34-16
+    # extra Hydra overrides after --
+    python benchmarks/learning_curve.py --minutes 30 --run-dir /tmp/lc2 -- optim.lr=1e-4
+
+Reads the run's CSV scalars (``eval/success``: greedy success on 100 held-out episodes,
+``episode/success``: the epsilon-greedy training episodes, ``train/wall_s``) and
+``events.jsonl`` (graduations), prints how many agent-steps and minutes each stage took, and
+writes the plot (default docs/img/learning_curve.png).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def read_scalar(run: Path, name: str) -> list[tuple[float, float]]:
+    path = run / "csv" / "scalars" / f"{name}.csv"
+    if not path.is_file():
+        return []
+    with path.open() as f:
+        return [(float(step), float(value)) for step, value in csv.reader(f)]
+
+
+def read_events(run: Path) -> list[dict]:
+    path = run / "events.jsonl"
+    return [json.loads(line) for line in path.open()] if path.is_file() else []
+
+
+def train_for(minutes: float, run_dir: Path, overrides: list[str]) -> None:
+    """Run ``python -m panama.train experiment=learning_curve`` and stop it at the deadline."""
+    cmd = [
+        sys.executable,
+        "-m",
+        "panama.train",
+        "experiment=learning_curve",
+        f"hydra.run.dir={run_dir}",
+        *overrides,
+    ]
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "WANDB_MODE": "offline"}
+    proc = subprocess.Popen(cmd, env=env)
+    deadline = time.monotonic() + 60.0 * minutes
+    while proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(2.0)
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)  # graceful: the trainer checkpoints and stops workers
+        proc.wait(timeout=120)
+
+
+def summarize(run: Path) -> list[dict]:
+    """One row per stage seen: graduation agent-steps/minutes, best and last greedy success."""
+    events = read_events(run)
+    starts = {e["stage"]: e for e in events if e["event"] == "stage_start"}
+    grads = {e["stage"]: e for e in events if e["event"] == "graduated"}
+    evals = read_scalar(run, "eval/success")
+    stages = read_scalar(run, "eval/stage")
+    walls = read_scalar(run, "train/wall_s")  # (agent_steps, wall seconds) while training
+    end = {"agent_steps": 0, "wall_s": 0.0}
+    if walls:
+        end = {"agent_steps": int(walls[-1][0]), "wall_s": walls[-1][1]}
+    if events and events[-1]["agent_steps"] >= end["agent_steps"]:
+        end = events[-1]
+    rows = []
+    for k, start in sorted(starts.items()):
+        mine = [v for (s, v), (_, st) in zip(evals, stages, strict=False) if int(st) == k]
+        g = grads.get(k)
+        stop = g or end
+        rows.append(
+            {
+                "stage": k,
+                "name": start.get("name", ""),
+                "graduated": g is not None,
+                "agent_steps": stop["agent_steps"] - start["agent_steps"],
+                "minutes": (stop["wall_s"] - start["wall_s"]) / 60.0,
+                "best": max(mine, default=float("nan")),
+                "last": mine[-1] if mine else float("nan"),
+                "evals": len(mine),
+            }
+        )
+    return rows
+
+
+def plot(run: Path, out: Path, threshold: float = 0.9) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    evals, stages = read_scalar(run, "eval/success"), read_scalar(run, "eval/stage")
+    train = read_scalar(run, "episode/success")
+    fig, ax = plt.subplots(figsize=(8, 4.2), dpi=120)
+    if train:
+        ax.plot(
+            [s / 1e6 for s, _ in train],
+            [v for _, v in train],
+            color="0.75",
+            lw=0.8,
+            label="training episodes (epsilon-greedy)",
+        )
+    for k in sorted({int(st) for _, st in stages}):
+        pts = [(s, v) for (s, v), (_, st) in zip(evals, stages, strict=False) if int(st) == k]
+        ax.plot(
+            [s / 1e6 for s, _ in pts],
+            [v for _, v in pts],
+            marker="o",
+            ms=3,
+            label=f"stage {k}: greedy, held-out episodes",
+        )
+    for e in read_events(run):
+        if e["event"] == "graduated":
+            ax.axvline(e["agent_steps"] / 1e6, color="green", ls=":", lw=1)
+            ax.text(
+                e["agent_steps"] / 1e6,
+                1.02,
+                f"stage {e['stage']} graduates",
+                fontsize=7,
+                ha="center",
+            )
+    ax.axhline(threshold, color="red", ls="--", lw=0.8, label=f"threshold {threshold}")
+    ax.set(
+        xlabel="agent-steps (millions)",
+        ylabel="success rate",
+        ylim=(0, 1.08),
+        title="PANAMA curriculum stages 0-1 on CPU (2 cores)",
+    )
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    print(f"wrote {out}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--run-dir", type=Path, required=True)
+    ap.add_argument("--minutes", type=float, default=0.0, help="train first (0 = only plot)")
+    ap.add_argument("--out", type=Path, default=REPO / "docs" / "img" / "learning_curve.png")
+    ap.add_argument("overrides", nargs="*", help="Hydra overrides for the training run")
+    args = ap.parse_args()
+    if args.minutes > 0:
+        train_for(args.minutes, args.run_dir, args.overrides)
+    print("| stage | name | graduated | agent-steps | minutes | evals | best greedy | last |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in summarize(args.run_dir):
+        print(
+            f"| {r['stage']} | {r['name']} | {'yes' if r['graduated'] else 'no'} | "
+            f"{r['agent_steps']:,} | {r['minutes']:.1f} | {r['evals']} | {r['best']:.2f} | "
+            f"{r['last']:.2f} |"
+        )
+    plot(args.run_dir, args.out)
+
+
+if __name__ == "__main__":
+    main()
