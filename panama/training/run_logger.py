@@ -98,7 +98,8 @@ class RunLogger:
     def _make(self, backend: str, name: str, hparams: dict[str, Any]) -> Logger:
         kwargs: dict[str, Any] = {}
         if backend == "wandb":
-            os.environ.setdefault("WANDB_MODE", self.cfg.wandb_mode)
+            if not os.environ.get("WANDB_MODE"):  # unset or empty: the config decides
+                os.environ["WANDB_MODE"] = self.cfg.wandb_mode
             os.environ.setdefault("WANDB_SILENT", "true")
             kwargs["wandb_kwargs"] = {
                 "project": self.cfg.project,
