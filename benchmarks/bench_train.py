@@ -32,14 +32,14 @@ from panama.training.buffer import (
     per_agent_transitions,
     update_priorities,
 )
-from panama.training.checkpoint import observation_shape
+from panama.training.checkpoint import CheckpointConfig, observation_shape
 from panama.training.collector import (
     CollectorConfig,
     close_collector,
     make_collector,
     make_train_env,
 )
-from panama.training.curriculum import stage_env_config
+from panama.training.curriculum import CurriculumConfig, stage_env_config
 from panama.training.loss import (
     AlgoConfig,
     OptimConfig,
@@ -48,6 +48,7 @@ from panama.training.loss import (
     make_optimizer,
     make_target_updater,
 )
+from panama.training.run_logger import LoggerConfig
 
 
 def _policy(cfg: TrainConfig):
@@ -123,14 +124,13 @@ def bench_memory() -> tuple[float, float]:
 
 
 def bench_loop(agent_steps: int, workers: int, start_method: str) -> dict[str, float]:
-    cfg = TrainConfig(total_agent_steps=agent_steps)
-    cfg.collector.num_workers = workers
-    cfg.collector.start_method = start_method
-    cfg.logger.backends = ["csv"]
-    cfg.logger.progress_bar = False
-    cfg.curriculum.eval_interval_agent_steps = agent_steps // 2
-    cfg.checkpoint.interval_agent_steps = 0
-    cfg.checkpoint.interval_minutes = 0
+    cfg = TrainConfig(
+        total_agent_steps=agent_steps,
+        collector=CollectorConfig(num_workers=workers, start_method=start_method),
+        logger=LoggerConfig(backends=["csv"], progress_bar=False),
+        curriculum=CurriculumConfig(eval_interval_agent_steps=agent_steps // 2),
+        checkpoint=CheckpointConfig(interval_agent_steps=0, interval_minutes=0),
+    )
     with tempfile.TemporaryDirectory() as tmp:
         trainer = Trainer(cfg, Path(tmp))
         t0 = time.perf_counter()
