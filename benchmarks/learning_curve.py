@@ -94,7 +94,7 @@ def summarize(run: Path) -> list[dict]:
     return rows
 
 
-def plot(run: Path, out: Path, threshold: float = 0.9) -> None:
+def plot(run: Path, out: Path, threshold: float = 0.9, title: str = "") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -135,7 +135,7 @@ def plot(run: Path, out: Path, threshold: float = 0.9) -> None:
         xlabel="agent-steps (millions)",
         ylabel="success rate",
         ylim=(0, 1.08),
-        title="PANAMA curriculum stages 0-1 on CPU (2 cores)",
+        title=title or "PANAMA curriculum stages 0-1 on CPU (2 cores)",
     )
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
@@ -150,6 +150,7 @@ def main() -> None:
     ap.add_argument("--run-dir", type=Path, required=True)
     ap.add_argument("--minutes", type=float, default=0.0, help="train first (0 = only plot)")
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "img" / "learning_curve.png")
+    ap.add_argument("--title", default="", help="plot title")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for the training run")
     args = ap.parse_args()
     if args.minutes > 0:
@@ -162,7 +163,7 @@ def main() -> None:
             f"{r['agent_steps']:,} | {r['minutes']:.1f} | {r['evals']} | {r['best']:.2f} | "
             f"{r['last']:.2f} |"
         )
-    plot(args.run_dir, args.out)
+    plot(args.run_dir, args.out, title=args.title)
 
 
 if __name__ == "__main__":
