@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-import panama.env.config as _env_config
 from panama.env import EnvConfig
 from panama.models import QNetConfig
 from panama.training.buffer import BufferConfig
@@ -21,13 +20,6 @@ from panama.training.collector import CollectorConfig
 from panama.training.curriculum import CurriculumConfig
 from panama.training.loss import AlgoConfig, OptimConfig
 from panama.training.run_logger import LoggerConfig
-
-if not hasattr(_env_config, "WirelessConfig"):
-    # EnvConfig annotates ``wireless: WirelessConfig | None`` under TYPE_CHECKING only, which
-    # OmegaConf cannot resolve (get_type_hints -> NameError). Make the name resolvable.
-    from panama.wireless.config import WirelessConfig
-
-    _env_config.WirelessConfig = WirelessConfig  # type: ignore[attr-defined]
 
 
 @dataclass
