@@ -17,6 +17,7 @@ from panama.env.config import EnvConfig
 from panama.env.conflicts import move_table, resolve_conflicts
 from panama.env.fields import FIELD_STORE, path_rows, table_dtype
 from panama.env.generator import InstanceGenerator, make_generator
+from panama.env.kernels import move_phase
 from panama.env.metrics import episode_spec, episode_values, info_spec
 from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables
 from panama.env.observer import Observer, take
@@ -62,14 +63,24 @@ class PanamaEnv(EnvBase):
         seed: seed of the map pool and of episode sampling (default ``cfg.seed``).
         generator: where episodes come from (default from the config, see generator.py).
         network_builder: ``(grid, seed) -> NetworkView`` (default ``panama.wireless``).
+        backend: "auto" (compiled move phase on CPU, torch ops on other devices), "torch" (the
+            reference torch ops everywhere) or "compiled" (CPU only). Both give identical
+            trajectories; "compiled" is several times faster per step on CPU.
     """
 
     def __init__(self, cfg: EnvConfig | None = None, *, batch_size: Sequence[int] = (),
                  device: torch.device | str = "cpu", seed: int | None = None,
                  generator: InstanceGenerator | None = None,
-                 network_builder: NetworkBuilder | None = None) -> None:
+                 network_builder: NetworkBuilder | None = None, backend: str = "auto") -> None:
         cfg = EnvConfig() if cfg is None else cfg
         super().__init__(device=device, batch_size=torch.Size(batch_size))
+        if backend not in ("auto", "torch", "compiled"):
+            raise ValueError(f"backend must be 'auto', 'torch' or 'compiled', got {backend!r}")
+        if backend == "compiled" and self.device.type != "cpu":
+            raise ValueError(f"backend='compiled' runs on CPU only, device is {self.device}")
+        # the numba move phase on CPU; the torch ops (the reference) elsewhere or when asked
+        self._compiled = backend != "torch" and self.device.type == "cpu"
+        self.backend = "compiled" if self._compiled else "torch"
         self.cfg = cfg
         self.num_agents = cfg.num_agents
         self.group_map = {keys.AGENTS: [f"agent_{i}" for i in range(cfg.num_agents)]}
@@ -135,7 +146,8 @@ class PanamaEnv(EnvBase):
             sinr = self._links.exposed.cpu()
         if self._observer is None or (self._observer.h, self._observer.w) != (h, w):
             self._observer = Observer(cfg.num_agents, h, w, cfg.fov_radius, cfg.waypoints,
-                                      cfg.comm_steps, cfg.comm_range, self.device)
+                                      cfg.comm_steps, cfg.comm_range, self.device,
+                                      compiled=self._compiled)
         self.height, self.width = h, w
         self._static = self.observer.static_layers(blocked, sinr)  # (P, 2, Hp, Wp)
         self._state = None  # a new pool: every env starts a new episode at the next reset
@@ -296,13 +308,23 @@ class PanamaEnv(EnvBase):
         if action.dtype != torch.int64:
             action = action.to(torch.int64)
         map_base = (s.map_id * hw).unsqueeze(-1)  # (B, 1)
-        target = take(self._moves, (map_base + s.cell) * 5 + action)  # (B, N) bumps applied
-        new_cell = resolve_conflicts(s.cell, target, s.rank, hw, occ=self._occ,
-                                     claim=self._claim)
-        blocked = (action != 0) & (new_cell == s.cell)
-        conflict = self.observer.path_conflict(s.cell, new_cell, s.plan, s.rank)
-        d_new, plan = path_rows(s.paths, new_cell)
-        on_goal = new_cell == s.goal
+        if self._compiled:
+            obs = self.observer
+            new_cell, d_new, plan, rank, on_goal, blocked, conflict = move_phase(
+                s.cell, action.contiguous(), s.rank, s.goal, s.map_id, self._moves, s.paths,
+                s.plan, s.tiebreak, obs.dynamic, obs.pad_index, obs.m, obs.exact_by_rank)
+            if not obs.exact_by_rank:
+                conflict = obs.path_conflict(s.cell, new_cell, s.plan, s.rank)
+        else:
+            target = take(self._moves, (map_base + s.cell) * 5 + action)  # (B, N) bumped
+            new_cell = resolve_conflicts(s.cell, target, s.rank, hw, occ=self._occ,
+                                         claim=self._claim)
+            blocked = (action != 0) & (new_cell == s.cell)
+            conflict = self.observer.path_conflict(s.cell, new_cell, s.plan, s.rank)
+            d_new, plan = path_rows(s.paths, new_cell)
+            on_goal = new_cell == s.goal
+            rank = priority_ranks(d_new, on_goal, s.tiebreak)
+            self.observer.update(s.cell, new_cell, s.plan, plan, rank)
         t = s.t + 1
         link = None
         if self._links is not None:
@@ -312,8 +334,6 @@ class PanamaEnv(EnvBase):
             first_arrival=on_goal & ~s.reached, blocked=blocked, dist_before=s.d,
             dist_after=d_new, path_conflict=conflict,
             sinr_after=None if link is None else link[0])
-        rank = priority_ranks(d_new, on_goal, s.tiebreak)
-        self.observer.update(s.cell, new_cell, s.plan, plan, rank)
         s.arrival = torch.where(on_goal & ~s.on_goal, t.unsqueeze(-1), s.arrival)
         s.cell, s.d, s.on_goal, s.rank, s.plan, s.t = new_cell, d_new, on_goal, rank, plan, t
         s.reached = s.reached | on_goal
@@ -324,6 +344,15 @@ class PanamaEnv(EnvBase):
             s.sinr_min = torch.minimum(s.sinr_min, link[1].amin(-1))
             s.blackout_steps = s.blackout_steps + link[3].sum(-1)
         return self._output(step=(terms, total, blocked, conflict, link))
+
+    def _step_proc_data(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        """Skip TorchRL's generic completion of missing done keys and reward reshapes: _output
+        writes every done, terminated, truncated and reward key at its spec shape, and the
+        generic pass costs ~0.1 ms per step (a tenth of a small batch's step). Type checks still
+        run when ``run_type_checks`` is on."""
+        if self.run_type_checks:
+            return super()._step_proc_data(next_tensordict)
+        return next_tensordict
 
     # -------------------------------------------------------------------------------- output
     def _output(self, step: tuple | None) -> TensorDictBase:

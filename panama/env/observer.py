@@ -25,6 +25,8 @@ import sys
 import torch
 from torchrl.data import Bounded, Composite
 
+from panama.env import kernels
+
 
 def take(table: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
     """``table[index]`` for a 1-D table (index_select is several times faster on CPU)."""
@@ -88,7 +90,7 @@ class Observer:
 
     def __init__(self, num_agents: int, height: int, width: int, fov_radius: int, waypoints: int,
                  comm_steps: int, comm_range: int, device: torch.device | str = "cpu",
-                 reuse_buffers: bool = True) -> None:
+                 reuse_buffers: bool = True, compiled: bool = False) -> None:
         self.n, self.h, self.w, self.r = num_agents, height, width, fov_radius
         self.k, self.m, self.comm_range = waypoints, comm_steps, comm_range
         self.v = 2 * fov_radius + 1
@@ -116,6 +118,8 @@ class Observer:
                                      device=self.device)
         self._window_index = self.window_index
         self.chunk = 4096  # agents per gather + rank-test chunk (bounds the chunk's working set)
+        # the vector features as one compiled pass (kernels.vector_features) instead of 5 ops
+        self.compiled = compiled and self.device.type == "cpu"
 
     # ----------------------------------------------------------------------------------- spec
     def spec(self, batch_shape: torch.Size) -> Composite:
@@ -255,7 +259,12 @@ class Observer:
         if not self.exact_by_rank:
             spatial[:, :, 2].zero_()
             self._mark_pairwise(spatial[:, :, 2], cell, plan, rank)
-        return spatial, self._vector(cell, goal, on_goal, plan)
+        if self.compiled:
+            vector = kernels.vector_features(cell, goal, on_goal, plan, self.scaled_row,
+                                             self.scaled_col, self.k)
+        else:
+            vector = self._vector(cell, goal, on_goal, plan)
+        return spatial, vector
 
     def _mark_pairwise(self, ch2: torch.Tensor, cell: torch.Tensor, plan: torch.Tensor,
                        rank: torch.Tensor) -> None:

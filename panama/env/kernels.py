@@ -1,0 +1,192 @@
+"""The move phase of a step as one compiled CPU kernel (numba), equal to the torch ops.
+
+Why: on CPU the torch version of this phase is ~40 small ops per step (scatter, gather,
+argsort, pointer doubling); at a few thousand agents per call their dispatch and intermediate
+tensors cost more than the work. One pass per env over its N agents does the same in a
+fraction of the time. The torch ops (conflicts.py, fields.path_rows, priority.py,
+Observer.path_conflict / update) stay the reference and the path for other devices; a property
+test checks both give identical trajectories.
+
+Per env, in order (the same rules as conflicts.py):
+  bumps via the move table; swaps stop both agents; vertex conflicts go to the best rank (a stayer
+  holds its cell); a mover whose chain of "agent on my target" ends at a stayer stays (chains that
+  end at an empty cell or close a rotation move); path conflicts read the intention layer of time
+  t; distances and plans from the path tables; ranks by (on goal, distance, tie-break); the
+  dynamic layers (agents, -min rank of intentions) are patched to time t + 1.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import torch
+
+_UNKNOWN, _MOVES, _BLOCKED = 0, 1, 2
+_ON_GOAL_OFFSET = 1 << 50  # as in priority.py
+
+
+@numba.njit(cache=True, boundscheck=False, nogil=True)
+def _move_phase(cell, action, rank, goal, map_id, moves, paths, plan, tiebreak, dyn, pad_index,
+                plane, m, intentions, hw, out_cell, out_d, out_plan, out_rank, out_on_goal,
+                out_blocked, out_conflict):  # pragma: no cover - compiled
+    b_total, n = cell.shape
+    k = out_plan.shape[2]
+    occ = np.full(hw, -1, np.int64)
+    claim = np.full(hw, np.iinfo(np.int64).max, np.int64)
+    target = np.empty(n, np.int64)
+    occupant = np.empty(n, np.int64)
+    moving = np.empty(n, np.bool_)
+    state = np.empty(n, np.int64)
+    walk = np.empty(n, np.int64)
+    key = np.empty(n, np.int64)
+    fill = -np.float32(n)
+    for b in range(b_total):
+        base = map_id[b] * hw
+        c = cell[b]
+        for i in range(n):
+            target[i] = moves[(base + c[i]) * 5 + action[b, i]]
+            occ[c[i]] = i
+        for i in range(n):
+            occupant[i] = occ[target[i]]
+        for i in range(n):
+            j = occupant[i]
+            mv = target[i] != c[i]
+            if mv and j >= 0 and target[j] == c[i]:
+                mv = False  # swap
+            moving[i] = mv
+        # vertex round: a stayer holds its own cell with key -1, else the best rank wins
+        for i in range(n):
+            t = target[i] if moving[i] else c[i]
+            kk = rank[b, i] if moving[i] else -1
+            if kk < claim[t]:
+                claim[t] = kk
+        for i in range(n):
+            if moving[i] and claim[target[i]] != rank[b, i]:
+                moving[i] = False
+        for i in range(n):
+            claim[target[i]] = np.iinfo(np.int64).max
+            claim[c[i]] = np.iinfo(np.int64).max
+            occ[c[i]] = -1
+        # cascades: follow "agent on my target"; a chain ending at a stayer blocks every mover on it
+        for i in range(n):
+            state[i] = _UNKNOWN if moving[i] else _BLOCKED
+        for i in range(n):
+            if state[i] != _UNKNOWN:
+                continue
+            length, j, result = 0, i, _MOVES
+            while True:
+                walk[length] = j
+                length += 1
+                state[j] = -1 - i  # on the current walk
+                nxt = occupant[j]
+                if nxt < 0:
+                    break  # empty target cell
+                if state[nxt] == _BLOCKED:
+                    result = _BLOCKED
+                    break
+                if state[nxt] == _MOVES or state[nxt] == -1 - i:
+                    break  # known mover, or a rotation closed
+                j = nxt
+            for q in range(length):
+                state[walk[q]] = result
+        for i in range(n):
+            new = target[i] if state[i] == _MOVES else c[i]
+            out_cell[b, i] = new
+            out_blocked[b, i] = action[b, i] != 0 and new == c[i]
+            out_on_goal[b, i] = new == goal[b, i]
+            row = paths[b, i, new]
+            out_d[b, i] = row[0]
+            for q in range(k):
+                out_plan[b, i, q] = row[1 + q]
+            if intentions:
+                # -min rank of the agents whose path covers the cell, read at time t
+                out_conflict[b, i] = dyn[b, plane + pad_index[new]] + np.float32(rank[b, i]) > 0
+            else:
+                out_conflict[b, i] = False
+        # priorities of t + 1
+        for i in range(n):
+            kk = out_d[b, i] * n + tiebreak[b, i]
+            key[i] = kk + _ON_GOAL_OFFSET if out_on_goal[b, i] else kk
+        order = np.argsort(key)
+        for r in range(n):
+            out_rank[b, order[r]] = r
+        # dynamic layers of t + 1: agents, then intentions
+        for i in range(n):
+            dyn[b, pad_index[c[i]]] = 0.0
+        for i in range(n):
+            dyn[b, pad_index[out_cell[b, i]]] = 1.0
+        if intentions:
+            for i in range(n):
+                for q in range(m):
+                    dyn[b, plane + pad_index[plan[b, i, q]]] = fill
+            for i in range(n):
+                val = -np.float32(out_rank[b, i])
+                for q in range(m):
+                    idx = plane + pad_index[out_plan[b, i, q]]
+                    if val > dyn[b, idx]:
+                        dyn[b, idx] = val
+
+
+@numba.njit(cache=True, boundscheck=False, nogil=True)
+def _vector(cell, goal, on_goal, plan, scaled_row, scaled_col, vector):  # pragma: no cover
+    b_total, n = cell.shape
+    k = (vector.shape[2] - 3) // 2
+    for b in range(b_total):
+        for i in range(n):
+            c, vec = cell[b, i], vector[b, i]
+            row0, col0 = scaled_row[c], scaled_col[c]
+            vec[0] = scaled_row[goal[b, i]] - row0
+            vec[1] = scaled_col[goal[b, i]] - col0
+            vec[2] = np.float32(1.0) if on_goal[b, i] else np.float32(0.0)
+            for q in range(k):
+                vec[3 + 2 * q] = scaled_row[plan[b, i, q]] - row0
+                vec[4 + 2 * q] = scaled_col[plan[b, i, q]] - col0
+
+
+def vector_features(cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
+                    plan: torch.Tensor, scaled_row: torch.Tensor, scaled_col: torch.Tensor,
+                    k: int) -> torch.Tensor:
+    """(B, N, 3 + 2k) float32 vector observations (as Observer._vector computes them).
+
+    The spatial window stays a torch ``index_select``: it runs at memory speed already, while
+    the vector's five small torch ops cost more in dispatch than in work.
+    """
+    b, n = cell.shape
+    out = torch.empty(b, n, 3 + 2 * k)
+    _vector(cell.numpy(), goal.numpy(), on_goal.numpy(), plan.numpy(), scaled_row.numpy(),
+            scaled_col.numpy(), out.numpy())
+    return out
+
+
+def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goal: torch.Tensor,
+               map_id: torch.Tensor, moves: torch.Tensor, paths: torch.Tensor, plan: torch.Tensor,
+               tiebreak: torch.Tensor, dynamic: torch.Tensor, pad_index: torch.Tensor, m: int,
+               intentions: bool) -> tuple[torch.Tensor, ...]:
+    """Run the kernel on CPU tensors; ``dynamic`` (B, 2, Hp, Wp) is patched in place.
+
+    Args:
+        cell, action, rank, goal, tiebreak: (B, N) int64; map_id (B,) int64.
+        moves: (P*H*W*5,) int64 bumped targets; paths: (B, N, H*W, 1 + K) path tables;
+            plan: (B, N, K) int64 planned cells at time t.
+        pad_index: (H*W,) int64 padded flat index of each cell; m: intention cells per agent.
+        intentions: maintain the intention channel and path conflicts (Observer.exact_by_rank);
+            False leaves both to the pairwise torch code.
+
+    Returns:
+        new cell, distance, plan (B, N, K), rank (int64); on_goal, blocked, path conflict (bool).
+    """
+    b, n = cell.shape
+    hw, k = paths.shape[2], paths.shape[3] - 1
+    out = (torch.empty(b, n, dtype=torch.int64), torch.empty(b, n, dtype=torch.int64),
+           torch.empty(b, n, k, dtype=torch.int64), torch.empty(b, n, dtype=torch.int64),
+           torch.empty(b, n, dtype=torch.bool), torch.empty(b, n, dtype=torch.bool),
+           torch.empty(b, n, dtype=torch.bool))
+    plane = dynamic.shape[2] * dynamic.shape[3]
+    _move_phase(cell.numpy(), action.numpy(), rank.numpy(), goal.numpy(), map_id.numpy(),
+                moves.numpy(), paths.numpy(), plan.numpy(), tiebreak.numpy(),
+                dynamic.view(b, 2 * plane).numpy(), pad_index.numpy(), plane, m, intentions, hw,
+                *(t.numpy() for t in out))
+    return out
+
+
+__all__ = ["move_phase", "vector_features"]

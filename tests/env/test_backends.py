@@ -1,0 +1,89 @@
+"""The compiled CPU move phase (kernels.py) and the torch ops give identical TensorDicts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from tensordict import TensorDictBase
+from test_properties import random_world
+from torchrl.envs.utils import step_mdp
+
+from panama.env import EnvConfig, FixedInstances, PanamaEnv
+from panama.maps import GridMap
+
+
+def assert_same(x: TensorDictBase, y: TensorDictBase) -> None:
+    kx, ky = set(x.keys(True, True)), set(y.keys(True, True))
+    assert kx == ky
+    diff = [k for k in kx if x[k].dtype != y[k].dtype or not torch.equal(x[k], y[k])]
+    assert not diff, f"backends differ on {diff}"
+
+
+def play_both(make, actions_of, steps: int) -> int:
+    """Step a torch-backend and a compiled-backend env side by side; returns the resets done."""
+    envs = [make("torch"), make("compiled")]
+    assert [e.backend for e in envs] == ["torch", "compiled"]
+    tds = [e.reset() for e in envs]
+    assert_same(*tds)
+    resets = 0
+    for t in range(steps):
+        action = actions_of(t)
+        outs = []
+        for env, td in zip(envs, tds, strict=True):
+            td["agents", "action"] = action.clone()
+            outs.append(env.step(td))
+        assert_same(*outs)
+        assert torch.equal(envs[0].observer.dynamic, envs[1].observer.dynamic)
+        tds = [step_mdp(o) for o in outs]
+        if tds[0]["done"].any():
+            resets += 1
+            tds = [e.reset(td.set("_reset", td["done"].clone()))
+                   for e, td in zip(envs, tds, strict=True)]
+            assert_same(*tds)
+    return resets
+
+
+@settings(deadline=None, suppress_health_check=[HealthCheck.too_slow], max_examples=40)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 3), st.sampled_from([0.5, 2.0]))
+def test_backends_identical_on_random_worlds(seed, batch, comm_factor):
+    # comm factor 0.5 puts intentions on the pairwise path, 2.0 on the rank layer
+    rng, blocked, starts, goals = random_world(seed, max_side=7, max_agents=6)
+    grid, n = GridMap(blocked), len(starts)
+    cfg = EnvConfig(num_agents=n, fov_radius=2, waypoints=3, comm_steps=2, max_steps=12,
+                    comm_range_factor=comm_factor)
+    acts = torch.as_tensor(rng.integers(0, 5, size=(30, batch, n)))
+    play_both(lambda b: PanamaEnv(cfg, batch_size=[batch], backend=b,
+                                  generator=FixedInstances(grid, starts, goals)),
+              lambda t: acts[t], 30)
+
+
+@pytest.mark.parametrize(("family", "agents", "batch"),
+                         [("empty-8-8", 24, 4), ("random-32-32-10", 64, 2), ("room-32-32-4", 16, 3)])
+def test_backends_identical_in_crowds(family, agents, batch):
+    # dense crowds: swaps, vertex conflicts, chains and rotations every step; episodes end and reset
+    cfg = EnvConfig(map=family, num_agents=agents, max_steps=20, swap_fraction=0.5)
+    gen = torch.Generator().manual_seed(7)
+    acts = torch.randint(0, 5, (60, batch, agents), generator=gen)
+    resets = play_both(lambda b: PanamaEnv(cfg, batch_size=[batch], seed=3, backend=b),
+                       lambda t: acts[t], 60)
+    assert resets >= 2
+
+
+def test_backends_identical_with_the_network_on():
+    cfg = EnvConfig(map="random-32-32-10", num_agents=8, max_steps=10, network=True,
+                    map_pool_size=2)
+    acts = torch.as_tensor(np.random.default_rng(0).integers(0, 5, size=(25, 2, 8)))
+    play_both(lambda b: PanamaEnv(cfg, batch_size=[2], backend=b), lambda t: acts[t], 25)
+
+
+def test_backend_choice():
+    cfg = EnvConfig(map="empty-8-8", num_agents=2)
+    assert PanamaEnv(cfg).backend == "compiled"  # the CPU default
+    assert PanamaEnv(cfg, backend="torch").backend == "torch"
+    with pytest.raises(ValueError, match="backend must be 'auto', 'torch' or 'compiled'"):
+        PanamaEnv(cfg, backend="numba")
+    with pytest.raises(ValueError, match="runs on CPU only"):
+        PanamaEnv(cfg, device="meta", backend="compiled")
