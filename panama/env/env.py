@@ -361,7 +361,7 @@ class PanamaEnv(EnvBase):
         new = TensorDict._new_unsafe
 
         def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
-            return x.view(*bs, *x.shape[1:])
+            return x if len(bs) == 1 else x.view(*bs, *x.shape[1:])
 
         spatial, vector = self.observer.observe(s.cell, s.goal, s.on_goal, s.plan, s.rank)
         if step is None:

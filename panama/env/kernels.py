@@ -39,6 +39,7 @@ def _move_phase(cell, action, rank, goal, map_id, moves, paths, plan, tiebreak, 
     state = np.empty(n, np.int64)
     walk = np.empty(n, np.int64)
     key = np.empty(n, np.int64)
+    order = np.empty(n, np.int64)
     fill = -np.float32(n)
     for b in range(b_total):
         base = map_id[b] * hw
@@ -103,11 +104,20 @@ def _move_phase(cell, action, rank, goal, map_id, moves, paths, plan, tiebreak, 
                 out_conflict[b, i] = dyn[b, plane + pad_index[new]] + np.float32(rank[b, i]) > 0
             else:
                 out_conflict[b, i] = False
-        # priorities of t + 1
+        # priorities of t + 1: insertion sort of the keys starting from the order at time t
+        # (keys are distinct and change little per step, so this is ~O(N))
         for i in range(n):
             kk = out_d[b, i] * n + tiebreak[b, i]
             key[i] = kk + _ON_GOAL_OFFSET if out_on_goal[b, i] else kk
-        order = np.argsort(key)
+            order[rank[b, i]] = i
+        for r in range(1, n):
+            j = order[r]
+            kj = key[j]
+            q = r - 1
+            while q >= 0 and key[order[q]] > kj:
+                order[q + 1] = order[q]
+                q -= 1
+            order[q + 1] = j
         for r in range(n):
             out_rank[b, order[r]] = r
         # dynamic layers of t + 1: agents, then intentions
@@ -143,6 +153,28 @@ def _vector(cell, goal, on_goal, plan, scaled_row, scaled_col, vector):  # pragm
                 vec[4 + 2 * q] = scaled_col[plan[b, i, q]] - col0
 
 
+class _NumpyViews:
+    """``tensor.numpy()`` of long-lived tensors, kept per tensor object: the call costs a few µs,
+    and a step passes a dozen tables that change only when episodes reset."""
+
+    def __init__(self, size: int = 32) -> None:
+        self.size = size
+        self._views: dict[int, tuple[torch.Tensor, np.ndarray]] = {}
+
+    def __call__(self, t: torch.Tensor) -> np.ndarray:
+        hit = self._views.get(id(t))
+        if hit is not None and hit[0] is t:
+            return hit[1]
+        if len(self._views) >= self.size:
+            self._views.pop(next(iter(self._views)))
+        view = t.numpy()
+        self._views[id(t)] = (t, view)
+        return view
+
+
+_np = _NumpyViews()
+
+
 def vector_features(cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
                     plan: torch.Tensor, scaled_row: torch.Tensor, scaled_col: torch.Tensor,
                     k: int) -> torch.Tensor:
@@ -153,8 +185,8 @@ def vector_features(cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tenso
     """
     b, n = cell.shape
     out = torch.empty(b, n, 3 + 2 * k)
-    _vector(cell.numpy(), goal.numpy(), on_goal.numpy(), plan.numpy(), scaled_row.numpy(),
-            scaled_col.numpy(), out.numpy())
+    _vector(cell.numpy(), _np(goal), on_goal.numpy(), plan.numpy(), _np(scaled_row),
+            _np(scaled_col), out.numpy())
     return out
 
 
@@ -177,15 +209,18 @@ def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goa
     """
     b, n = cell.shape
     hw, k = paths.shape[2], paths.shape[3] - 1
-    out = (torch.empty(b, n, dtype=torch.int64), torch.empty(b, n, dtype=torch.int64),
-           torch.empty(b, n, k, dtype=torch.int64), torch.empty(b, n, dtype=torch.int64),
-           torch.empty(b, n, dtype=torch.bool), torch.empty(b, n, dtype=torch.bool),
-           torch.empty(b, n, dtype=torch.bool))
+    ints = torch.empty(3, b, n, dtype=torch.int64)  # cell, distance, rank
+    flags = torch.empty(3, b, n, dtype=torch.bool)  # on goal, blocked, path conflict
+    plan_out = torch.empty(b, n, k, dtype=torch.int64)
     plane = dynamic.shape[2] * dynamic.shape[3]
-    _move_phase(cell.numpy(), action.numpy(), rank.numpy(), goal.numpy(), map_id.numpy(),
-                moves.numpy(), paths.numpy(), plan.numpy(), tiebreak.numpy(),
-                dynamic.view(b, 2 * plane).numpy(), pad_index.numpy(), plane, m, intentions, hw,
-                *(t.numpy() for t in out))
+    i, f = ints.numpy(), flags.numpy()
+    _move_phase(cell.numpy(), action.numpy(), rank.numpy(), _np(goal), _np(map_id), _np(moves),
+                _np(paths), plan.numpy(), _np(tiebreak), _np(dynamic).reshape(b, 2 * plane),
+                _np(pad_index), plane, m, intentions, hw, i[0], i[1], plan_out.numpy(), i[2],
+                f[0], f[1], f[2])
+    new_cell, d, new_rank = ints.unbind(0)
+    on_goal, blocked, conflict = flags.unbind(0)
+    out = (new_cell, d, plan_out, new_rank, on_goal, blocked, conflict)
     return out
 
 

@@ -142,6 +142,9 @@ class Observer:
         self.static = self._buffer[: p * 2 * self.plane].view(p, 2, self.hp, self.wp)
         self.dynamic = self._buffer[p * 2 * self.plane :].view(batch, 2, self.hp, self.wp)
         self.static.copy_(static)
+        # every run of V floats of the buffer as a row (overlapping): one window row = one index
+        self._rows_view = self._buffer.as_strided((self._buffer.numel() - self.v + 1, self.v),
+                                                  (1, 1))
         self.dynamic[:, 0] = 0.0
         self.dynamic[:, 1] = -float(self.n)
         # int32 gather indices halve the index traffic (the buffer is far below 2^31 floats)
@@ -243,7 +246,7 @@ class Observer:
         r, v = self.r, self.v
         a = b * n
         spatial = self._ring.take((b, n, self.channels, v, v), torch.float32, self.device)
-        rows_view = self._buffer.as_strided((self._buffer.numel() - v + 1, v), (1, 1))
+        rows_view = self._rows_view
         top_left = take(self._window_index, cell).unsqueeze(-1)  # (B, N, 1) within a plane
         index = torch.add(top_left, self._env_rows.unsqueeze(1), out=self._index).view(a, -1)
         out = spatial.view(a, self.channels, v, v)
