@@ -5,7 +5,8 @@ steps B envs at once (B per agent count below, or --batch); POGEMA steps one env
 obs_radius=7, its default "priority" collision system, on_target="nothing" so every agent keeps
 acting as in PanamaEnv). Both run the same .map file (the MovingAI map, or the generated
 instance written to a temporary file) with no episode reset inside the timed loop. Each number
-is the best of --repeats runs (the machine may be shared).
+is the best of --repeats runs (the machine may be shared); "ratio" divides the best runs,
+"median" the medians of the runs.
 
 POGEMA runs as a subprocess in its own venv, benchmarks/.venv-pogema, created on first use with
 `python3 -m venv` + `pip install pogema==1.4.0` (pogema 1.4.0 pins gymnasium 0.28.1 and
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -43,9 +45,10 @@ DEFAULT_MAPS = ("random-32-32-10", "warehouse-10-20-10-2-1")
 
 
 def default_batch(agents: int, cells: int) -> int:
-    """Envs per PanamaEnv: about 4096 agent-steps per call (the cache sweet spot), with at most
-    about 2^20 map cells in all (the per-env layers are gathered from)."""
-    return max(1, min(4096 // agents, 2**20 // cells))
+    """Envs per PanamaEnv: about 2048 agent-steps per call (the per-call overhead is amortized
+    while the step's working set still sits in cache), with at most about 2^20 map cells in all
+    (the per-env layers are gathered from)."""
+    return max(1, min(2048 // agents, 2**20 // cells))
 
 
 def movingai_dir() -> Path:
@@ -117,7 +120,7 @@ def main() -> None:
     parser.add_argument("--batch", type=int, nargs="+", default=None,
                         help="PanamaEnv batch sizes to try (default: per agent count)")
     parser.add_argument("--steps", type=int, default=200)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--no-pogema", action="store_true")
     parser.add_argument("--raw", action="store_true", help="also time env._step directly")
     args = parser.parse_args()
@@ -127,7 +130,7 @@ def main() -> None:
     python = None if args.no_pogema else ensure_pogema_venv()
     header = f"{'map':24s} {'N':>4s} {'B':>4s} {'panama/s':>10s} {'GB/s':>6s}"
     header += f" {'raw/s':>10s}" if args.raw else ""
-    header += "" if args.no_pogema else f" {'pogema/s':>10s} {'ratio':>6s}"
+    header += "" if args.no_pogema else f" {'pogema/s':>10s} {'ratio':>6s} {'median':>6s}"
     print(header)
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.maps:
@@ -136,21 +139,23 @@ def main() -> None:
                 cells = make_map(str(path)).blocked.size
                 for b in args.batch or [default_batch(n, cells)]:
                     # alternate PanamaEnv and POGEMA chunks so both see the same machine load
-                    ours, raw, peer = PanamaRun(path, n, b), None, 0.0
+                    ours, raw = PanamaRun(path, n, b), None
                     if args.raw:
                         raw = PanamaRun(path, n, b, raw=True)
-                    best = best_raw = 0.0
+                    mine, mine_raw, peer = [], [0.0], []
                     for _ in range(args.repeats):
-                        best = max(best, ours.time(args.steps))
+                        mine.append(ours.time(args.steps))
                         if raw is not None:
-                            best_raw = max(best_raw, raw.time(args.steps))
+                            mine_raw.append(raw.time(args.steps))
                         if python is not None:
-                            peer = max(peer, bench_pogema(python, path, n, args.steps, 1))
+                            peer.append(bench_pogema(python, path, n, args.steps, 1))
+                    best = max(mine)
                     line = f"{name:24s} {n:4d} {b:4d} {best:10.0f} {best * obs_bytes / 1e9:6.2f}"
                     if raw is not None:
-                        line += f" {best_raw:10.0f}"
+                        line += f" {max(mine_raw):10.0f}"
                     if python is not None:
-                        line += f" {peer:10.0f} {best / peer:6.1f}"
+                        ratio_med = statistics.median(mine) / statistics.median(peer)
+                        line += f" {max(peer):10.0f} {best / max(peer):6.1f} {ratio_med:6.1f}"
                     print(line, flush=True)
                     del ours, raw
 

@@ -17,7 +17,7 @@ from panama.env.config import EnvConfig
 from panama.env.conflicts import move_table, resolve_conflicts
 from panama.env.fields import FIELD_STORE, path_rows, table_dtype
 from panama.env.generator import InstanceGenerator, make_generator
-from panama.env.kernels import move_phase
+from panama.env.kernels import bookkeeping, move_phase
 from panama.env.metrics import episode_spec, episode_values, info_spec
 from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables
 from panama.env.observer import Observer, take
@@ -98,6 +98,7 @@ class PanamaEnv(EnvBase):
         self._rng = np.random.default_rng(self._seed)
         FIELD_STORE.max_bytes = max(FIELD_STORE.max_bytes, cfg.field_cache_mb * 2**20)
         self._reward = RewardFn(cfg.reward, cfg.num_agents, cfg.network, self.device)
+        self._reward_weights = self._reward.weights()
         self._load_pool(self._seed)
         self._make_specs()
 
@@ -215,6 +216,7 @@ class PanamaEnv(EnvBase):
         pool_changed = any(name in changes for name in _POOL_FIELDS)
         self.cfg = new
         self._reward = RewardFn(new.reward, new.num_agents, new.network, self.device)
+        self._reward_weights = self._reward.weights()
         if pool_changed:
             self._generator = make_generator(new)
             self._stage_pending = True
@@ -325,20 +327,27 @@ class PanamaEnv(EnvBase):
             on_goal = new_cell == s.goal
             rank = priority_ranks(d_new, on_goal, s.tiebreak)
             self.observer.update(s.cell, new_cell, s.plan, plan, rank)
-        t = s.t + 1
         link = None
         if self._links is not None:
             flat = map_base + new_cell  # (B, N)
             link = tuple(take(t.view(-1), flat) for t in self._links)
-        terms, total = self._reward.terms(
-            first_arrival=on_goal & ~s.reached, blocked=blocked, dist_before=s.d,
-            dist_after=d_new, path_conflict=conflict,
-            sinr_after=None if link is None else link[0])
-        s.arrival = torch.where(on_goal & ~s.on_goal, t.unsqueeze(-1), s.arrival)
+        if self._compiled:
+            all_terms, total, s.reached, s.arrival, t, s.collisions, s.path_conflicts = (
+                bookkeeping(on_goal, s.on_goal, s.reached, s.arrival, s.t, s.collisions,
+                            s.path_conflicts, blocked, conflict, s.d, d_new,
+                            self._reward_weights, None if link is None else link[0]))
+            terms = dict(zip(keys.REWARD_TERM_NAMES, all_terms.unbind(0), strict=True))
+        else:
+            t = s.t + 1
+            terms, total = self._reward.terms(
+                first_arrival=on_goal & ~s.reached, blocked=blocked, dist_before=s.d,
+                dist_after=d_new, path_conflict=conflict,
+                sinr_after=None if link is None else link[0])
+            s.arrival = torch.where(on_goal & ~s.on_goal, t.unsqueeze(-1), s.arrival)
+            s.reached = s.reached | on_goal
+            s.collisions = s.collisions + blocked.sum(-1)
+            s.path_conflicts = s.path_conflicts + conflict.sum(-1)
         s.cell, s.d, s.on_goal, s.rank, s.plan, s.t = new_cell, d_new, on_goal, rank, plan, t
-        s.reached = s.reached | on_goal
-        s.collisions = s.collisions + blocked.sum(-1)
-        s.path_conflicts = s.path_conflicts + conflict.sum(-1)
         if link is not None:
             s.sinr_sum = s.sinr_sum + link[1].sum(-1, dtype=torch.float64)
             s.sinr_min = torch.minimum(s.sinr_min, link[1].amin(-1))

@@ -153,6 +153,69 @@ def _vector(cell, goal, on_goal, plan, scaled_row, scaled_col, vector):  # pragm
                 vec[4 + 2 * q] = scaled_col[plan[b, i, q]] - col0
 
 
+@numba.njit(cache=True, boundscheck=False, nogil=True)
+def _bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, path_conflicts, blocked,
+                 conflict, d_old, d_new, w, sinr, terms, total, reached_out, arrival_out, t_out,
+                 collisions_out, path_conflicts_out):  # pragma: no cover - compiled
+    b_total, n = on_goal.shape
+    w_goal, w_time, w_coll = np.float32(w[0]), np.float32(w[1]), np.float32(w[2])
+    beta, gamma = w[3], w[4]
+    w_conf, w_net, w_net_neg = np.float32(w[5]), np.float32(w[6]), np.float32(-w[6])
+    network = sinr.shape[0] == b_total
+    zero = np.float32(0.0)
+    for b in range(b_total):
+        now = t[b] + 1
+        t_out[b] = now
+        coll, conf = collisions[b], path_conflicts[b]
+        for i in range(n):
+            g = on_goal[b, i]
+            first = g and not reached[b, i]
+            reached_out[b, i] = reached[b, i] or g
+            arrival_out[b, i] = now if g and not on_goal_old[b, i] else arrival[b, i]
+            coll += blocked[b, i]
+            conf += conflict[b, i]
+            t0 = w_goal if first else zero
+            t2 = w_coll if blocked[b, i] else zero
+            t3 = np.float32((np.float64(d_old[b, i]) - np.float64(d_new[b, i]) * gamma) * beta)
+            t4 = w_conf if conflict[b, i] else zero
+            t5 = sinr[b, i] * w_net_neg + w_net if network else zero
+            terms[0, b, i], terms[1, b, i], terms[2, b, i] = t0, w_time, t2
+            terms[3, b, i], terms[4, b, i], terms[5, b, i] = t3, t4, t5
+            total[b, i] = t0 + w_time + t2 + t3 + t4 + t5
+        collisions_out[b], path_conflicts_out[b] = coll, conf
+
+
+def bookkeeping(on_goal: torch.Tensor, on_goal_old: torch.Tensor, reached: torch.Tensor,
+                arrival: torch.Tensor, t: torch.Tensor, collisions: torch.Tensor,
+                path_conflicts: torch.Tensor, blocked: torch.Tensor, conflict: torch.Tensor,
+                d_old: torch.Tensor, d_new: torch.Tensor, weights: np.ndarray,
+                sinr: torch.Tensor | None) -> tuple[torch.Tensor, ...]:
+    """Reward terms and episode counters of one step (RewardFn.terms and PanamaEnv._step).
+
+    Args: (B, N) on_goal at t + 1 and t, reached, arrival, blocked, path conflict, distances at
+        t and t + 1; (B,) t, collisions, path_conflicts; ``weights`` from RewardFn.weights; sinr
+        (B, N) normalized SINR at the new cells, or None with the network off.
+
+    Returns:
+        terms (6, B, N) float32 in REWARD_TERM_NAMES order, total (B, N) float32, reached,
+        arrival (B, N), t, collisions, path_conflicts (B,).
+    """
+    b, n = on_goal.shape
+    terms = torch.empty(6, b, n)
+    total = torch.empty(b, n)
+    reached_out = torch.empty(b, n, dtype=torch.bool)
+    arrival_out = torch.empty(b, n, dtype=torch.int64)
+    counters = torch.empty(3, b, dtype=torch.int64)
+    c = counters.numpy()
+    sinr_np = np.zeros((0, 0), np.float32) if sinr is None else sinr.numpy()
+    _bookkeeping(on_goal.numpy(), on_goal_old.numpy(), reached.numpy(), arrival.numpy(),
+                 t.numpy(), collisions.numpy(), path_conflicts.numpy(), blocked.numpy(),
+                 conflict.numpy(), d_old.numpy(), d_new.numpy(), weights, sinr_np, terms.numpy(),
+                 total.numpy(), reached_out.numpy(), arrival_out.numpy(), c[0], c[1], c[2])
+    t_new, coll, conf = counters.unbind(0)
+    return terms, total, reached_out, arrival_out, t_new, coll, conf
+
+
 class _NumpyViews:
     """``tensor.numpy()`` of long-lived tensors, kept per tensor object: the call costs a few µs,
     and a step passes a dozen tables that change only when episodes reset."""
@@ -224,4 +287,4 @@ def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goa
     return out
 
 
-__all__ = ["move_phase", "vector_features"]
+__all__ = ["bookkeeping", "move_phase", "vector_features"]

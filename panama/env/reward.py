@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torchrl.data import Composite, Unbounded
 
@@ -68,14 +69,24 @@ class RewardFn:
         torch.mul(first_arrival, c.goal, out=goal)
         time.fill_(c.time)
         torch.mul(blocked, c.collision, out=collision)
-        # γΦ(s') − Φ(s) with Φ = −β·d, i.e. β·(d − γ·d')
-        pbrs.copy_(dist_before).sub_(dist_after, alpha=c.gamma).mul_(c.pbrs_beta)
+        # γΦ(s') − Φ(s) with Φ = −β·d, i.e. β·(d − γ·d'), in float64 with no fused multiply-add
+        # (kernels.bookkeeping computes the same operations, so both backends agree bit for bit)
+        d_after = dist_after.to(torch.float64) * c.gamma
+        pbrs.copy_((dist_before.to(torch.float64) - d_after) * c.pbrs_beta)
         torch.mul(path_conflict, c.path_conflict, out=conflict)
         if self.network and sinr_after is not None:
             torch.mul(sinr_after, -c.network, out=network).add_(c.network)
         else:
             network.zero_()
-        return dict(zip(keys.REWARD_TERM_NAMES, out.unbind(0), strict=True)), out.sum(0)
+        total = goal + time + collision + pbrs + conflict + network  # summed in this order
+        return dict(zip(keys.REWARD_TERM_NAMES, out.unbind(0), strict=True)), total
+
+    def weights(self) -> np.ndarray:
+        """float64 [goal, time, collision, pbrs_beta, gamma, path_conflict, network] for the
+        compiled bookkeeping; the network weight is 0 with the network off."""
+        c = self.cfg
+        return np.array([c.goal, c.time, c.collision, c.pbrs_beta, c.gamma, c.path_conflict,
+                         c.network if self.network else 0.0], dtype=np.float64)
 
     def zero_terms(self, batch: int, device: torch.device | str) -> dict[str, torch.Tensor]:
         """(B, N) zeros for every term (the reset output)."""
