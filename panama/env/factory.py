@@ -11,7 +11,8 @@ from panama.env.env import PanamaEnv
 
 
 def make_env(cfg: EnvConfig | None = None, batch_size: Sequence[int] = (),
-             device: torch.device | str = "cpu", seed: int | None = None) -> PanamaEnv:
+             device: torch.device | str = "cpu", seed: int | None = None,
+             backend: str = "auto") -> PanamaEnv:
     """Build a :class:`PanamaEnv`; a top-level function, so it pickles by reference.
 
     Args:
@@ -19,8 +20,9 @@ def make_env(cfg: EnvConfig | None = None, batch_size: Sequence[int] = (),
         batch_size: () or (B,).
         device: torch device.
         seed: pool / episode seed (default ``cfg.seed``).
+        backend: "auto", "torch" or "compiled" (see :class:`PanamaEnv`).
     """
-    return PanamaEnv(cfg, batch_size=batch_size, device=device, seed=seed)
+    return PanamaEnv(cfg, batch_size=batch_size, device=device, seed=seed, backend=backend)
 
 
 __all__ = ["make_env"]

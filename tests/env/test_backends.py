@@ -11,7 +11,7 @@ from tensordict import TensorDictBase
 from test_properties import random_world
 from torchrl.envs.utils import step_mdp
 
-from panama.env import EnvConfig, FixedInstances, PanamaEnv
+from panama.env import EnvConfig, FixedInstances, PanamaEnv, make_env
 from panama.maps import GridMap
 
 
@@ -83,6 +83,7 @@ def test_backend_choice():
     cfg = EnvConfig(map="empty-8-8", num_agents=2)
     assert PanamaEnv(cfg).backend == "compiled"  # the CPU default
     assert PanamaEnv(cfg, backend="torch").backend == "torch"
+    assert make_env(cfg, backend="torch").backend == "torch"
     with pytest.raises(ValueError, match="backend must be 'auto', 'torch' or 'compiled'"):
         PanamaEnv(cfg, backend="numba")
     with pytest.raises(ValueError, match="runs on CPU only"):
