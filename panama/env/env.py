@@ -92,6 +92,9 @@ class PanamaEnv(EnvBase):
                              f"{cfg.num_agents}")
         self._network_builder = network_builder
         self._state: EnvState | None = None
+        # partial resets write only the reset rows (see _reset_proc_data); False = TorchRL's path
+        self.fast_partial_reset = True
+        self._partial_rows: torch.Tensor | None = None
         self._observer: Observer | None = None
         self._stage_pending = False
         self._seed = cfg.seed if seed is None else int(seed)
@@ -238,7 +241,40 @@ class PanamaEnv(EnvBase):
             rows = torch.arange(self._nb, device=self.device)
         if rows.numel():
             self._new_episodes(rows)
+        if (self.fast_partial_reset and 0 < rows.numel() < self._nb
+                and len(self.batch_size) == 1 and not self.run_type_checks):
+            self._partial_rows = rows
+            return self._output(step=None, rows=rows)
         return self._output(step=None)
+
+    def _reset_proc_data(self, tensordict: TensorDictBase | None,
+                         tensordict_reset: TensorDictBase) -> TensorDictBase:
+        """Partial resets write the reset envs' rows into the input TensorDict in place.
+
+        TorchRL's generic path merges a full-batch reset output into the input with ``where``
+        over every leaf (the whole observation, ~3.6 KB per agent, for one finished env). The
+        result here is the same — reset rows take the new values, entries the reset does not
+        produce (the action, ...) become 0 there, as TorchRL pads them — at O(rows) cost.
+        """
+        rows, self._partial_rows = self._partial_rows, None
+        if rows is None or tensordict is None:
+            return super()._reset_proc_data(tensordict, tensordict_reset)
+        tensordict.pop("_reset", None)
+        produced = set(tensordict_reset.keys(True, True))
+        for key in tensordict.keys(True, True):
+            value = tensordict.get(key)
+            if key not in produced and isinstance(value, torch.Tensor):
+                value[rows] = 0
+        for key in produced:
+            value = tensordict_reset.get(key)
+            target = tensordict.get(key, None)
+            if (target is None or target.shape[1:] != value.shape[1:]
+                    or target.dtype != value.dtype):
+                target = torch.zeros((self._nb, *value.shape[1:]), dtype=value.dtype,
+                                     device=value.device)
+                tensordict.set(key, target)
+            target[rows] = value
+        return tensordict
 
     def _new_episodes(self, rows: torch.Tensor) -> None:
         tasks = [self._generator.sample(self._rng, self._pool) for _ in range(rows.numel())]
@@ -364,19 +400,30 @@ class PanamaEnv(EnvBase):
         return next_tensordict
 
     # -------------------------------------------------------------------------------- output
-    def _output(self, step: tuple | None) -> TensorDictBase:
-        s, b, n, dev = self.state, self._nb, self.num_agents, self.device
-        bs, lead = self.batch_size, torch.Size((*self.batch_size, n))
+    def _output(self, step: tuple | None, rows: torch.Tensor | None = None) -> TensorDictBase:
+        """The step (or reset) TensorDict; with ``rows`` (a partial reset of a 1-D batch) only
+        those envs' entries, batch (R,), for :meth:`_reset_proc_data` to write in place."""
+        s, n, dev = self.state, self.num_agents, self.device
         new = TensorDict._new_unsafe
+        obs_args = (s.cell, s.goal, s.on_goal, s.plan, s.rank)
+        if rows is None:
+            b, bs = self._nb, self.batch_size
 
-        def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
-            return x if len(bs) == 1 else x.view(*bs, *x.shape[1:])
+            def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
+                return x if len(bs) == 1 else x.view(*bs, *x.shape[1:])
+        else:
+            b, bs = len(rows), torch.Size((len(rows),))
 
-        spatial, vector = self.observer.observe(s.cell, s.goal, s.on_goal, s.plan, s.rank)
-        if step is None:
-            terms = self._reward.zero_terms(b, dev)
-            blocked = conflict = torch.zeros(b, n, dtype=torch.bool, device=dev)
-            terminated = torch.zeros(b, 1, dtype=torch.bool, device=dev)
+            def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (R, ...)
+                return x[rows]
+
+            obs_args = tuple(x[rows] for x in obs_args)
+        lead = torch.Size((*bs, n))
+        spatial, vector = self.observer.observe(*obs_args, rows=rows)
+        if step is None:  # full-batch leaves, like every other one; sh() selects the rows
+            terms = self._reward.zero_terms(self._nb, dev)
+            blocked = conflict = torch.zeros(self._nb, n, dtype=torch.bool, device=dev)
+            terminated = torch.zeros(self._nb, 1, dtype=torch.bool, device=dev)
             truncated = terminated.clone()
             link = None
             if self._links is not None:
@@ -393,19 +440,25 @@ class PanamaEnv(EnvBase):
                 "path_conflict": sh(conflict)}
         if link is not None:
             info.update(sinr_db=sh(link[1]), rate_bps=sh(link[2]), blackout=sh(link[3]))
-        flags = torch.stack([done, terminated, truncated]).unsqueeze(2).expand(3, b, n, 1)
-        flags = flags.reshape(3, *lead, 1)  # one copy for the three per-agent flags
+        flat = [x if rows is None else x[rows] for x in (done, terminated, truncated)]  # (b, 1)
+        flags = torch.stack(flat).unsqueeze(2).expand(3, b, n, 1)
+        # one real copy for the three per-agent flags (an expanded view would break in-place
+        # writes such as a partial reset's)
+        flags = flags.reshape(3, *lead, 1).contiguous()
+        if rows is None:
+            spatial, vector = sh(spatial), sh(vector)
         agents = {
-            "observation": new({"spatial": sh(spatial), "vector": sh(vector)}, batch_size=lead,
+            "observation": new({"spatial": spatial, "vector": vector}, batch_size=lead,
                                device=dev),
-            "reward_terms": new({k: v.view(*lead, 1) for k, v in terms.items()},
+            "reward_terms": new({k: sh(v).view(*lead, 1) for k, v in terms.items()},
                                 batch_size=lead, device=dev),
             "info": new(info, batch_size=lead, device=dev),
             "done": flags[0], "terminated": flags[1], "truncated": flags[2],
         }
         if step is not None:
-            agents["reward"] = total.view(*lead, 1)
-        episode = {k: v.view(*bs, 1) for k, v in episode_values(s, self.cfg.network).items()}
+            agents["reward"] = sh(total).view(*lead, 1)
+        episode = {k: sh(v).view(*bs, 1)
+                   for k, v in episode_values(s, self.cfg.network).items()}
         return new(
             {keys.AGENTS: new(agents, batch_size=lead, device=dev),
              keys.EPISODE: new(episode, batch_size=bs, device=dev),

@@ -88,3 +88,28 @@ def test_backend_choice():
         PanamaEnv(cfg, backend="numba")
     with pytest.raises(ValueError, match="runs on CPU only"):
         PanamaEnv(cfg, device="meta", backend="compiled")
+
+
+@pytest.mark.parametrize("network", [False, True])
+def test_partial_reset_in_place_equals_torchrl_merge(network):
+    # the O(rows) in-place partial reset gives exactly what TorchRL's generic where-merge gives
+    cfg = EnvConfig(map="random-32-32-10", num_agents=6, max_steps=50, network=network,
+                    map_pool_size=2)
+    envs = [PanamaEnv(cfg, batch_size=[5], seed=11) for _ in range(2)]
+    envs[1].fast_partial_reset = False
+    tds = [e.reset() for e in envs]
+    gen = torch.Generator().manual_seed(0)
+    for t in range(12):
+        action = torch.randint(0, 5, (5, 6), generator=gen)
+        for i, (env, td) in enumerate(zip(envs, tds, strict=True)):
+            td["agents", "action"] = action.clone()
+            tds[i] = step_mdp(env.step(td), keep_other=True, exclude_action=False)
+        if t % 3 == 2:
+            mask = torch.zeros(5, 1, dtype=torch.bool)
+            mask[[1, 3] if t % 2 else [4]] = True
+            tds = [e.reset(td.set("_reset", mask.clone())) for e, td in zip(envs, tds, strict=True)]
+            assert "_reset" not in tds[0]
+            rows = mask.squeeze(-1)
+            assert not tds[0]["agents", "action"][rows].any()  # zero-padded, as TorchRL does
+            assert (tds[0]["episode", "length"][rows] == 0).all()
+        assert_same(*tds)
