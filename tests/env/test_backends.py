@@ -113,3 +113,20 @@ def test_partial_reset_in_place_equals_torchrl_merge(network):
             assert not tds[0]["agents", "action"][rows].any()  # zero-padded, as TorchRL does
             assert (tds[0]["episode", "length"][rows] == 0).all()
         assert_same(*tds)
+
+
+def test_partial_reset_through_a_transformed_env():
+    # TransformedEnv calls _reset directly: the env must hand it the full batch
+    from torchrl.envs import StepCounter, TransformedEnv
+
+    cfg = EnvConfig(map="random-32-32-10", num_agents=4, max_steps=50)
+    env = TransformedEnv(PanamaEnv(cfg, batch_size=[3], seed=2), StepCounter())
+    td = env.reset()
+    td["agents", "action"] = torch.zeros(3, 4, dtype=torch.int64)
+    td = step_mdp(env.step(td))
+    before = td["agents", "observation", "spatial"].clone()
+    mask = torch.tensor([[False], [True], [False]])
+    td = env.reset(td.set("_reset", mask))
+    assert td["agents", "observation", "spatial"].shape == (3, 4, 4, 15, 15)
+    assert torch.equal(td["agents", "observation", "spatial"][[0, 2]], before[[0, 2]])
+    assert td["step_count"].squeeze(-1).tolist() == [1, 0, 1]
