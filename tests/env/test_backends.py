@@ -37,6 +37,9 @@ def play_both(make, actions_of, steps: int) -> int:
             outs.append(env.step(td))
         assert_same(*outs)
         assert torch.equal(envs[0].observer.dynamic, envs[1].observer.dynamic)
+        for name in envs[0].state.field_names():
+            a, b = getattr(envs[0].state, name), getattr(envs[1].state, name)
+            assert a.dtype == b.dtype and torch.equal(a, b), name
         tds = [step_mdp(o) for o in outs]
         if tds[0]["done"].any():
             resets += 1
