@@ -17,7 +17,7 @@ from panama.env.config import EnvConfig
 from panama.env.conflicts import move_table, resolve_conflicts
 from panama.env.fields import FIELD_STORE, path_rows, table_dtype
 from panama.env.generator import InstanceGenerator, make_generator
-from panama.env.kernels import bookkeeping, move_phase
+from panama.env.kernels import NumpyViews, bookkeeping, move_phase
 from panama.env.metrics import episode_spec, episode_values, info_spec
 from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables
 from panama.env.observer import Observer, take
@@ -81,6 +81,7 @@ class PanamaEnv(EnvBase):
         # the numba move phase on CPU; the torch ops (the reference) elsewhere or when asked
         self._compiled = backend != "torch" and self.device.type == "cpu"
         self.backend = "compiled" if self._compiled else "torch"
+        self._views = NumpyViews()
         self.cfg = cfg
         self.num_agents = cfg.num_agents
         self.group_map = {keys.AGENTS: [f"agent_{i}" for i in range(cfg.num_agents)]}
@@ -360,7 +361,8 @@ class PanamaEnv(EnvBase):
             obs = self.observer
             new_cell, d_new, plan, rank, on_goal, blocked, conflict = move_phase(
                 s.cell, action.contiguous(), s.rank, s.goal, s.map_id, self._moves, s.paths,
-                s.plan, s.tiebreak, obs.dynamic, obs.pad_index, obs.m, obs.exact_by_rank)
+                s.plan, s.tiebreak, obs.dynamic, obs.pad_index, obs.m, obs.exact_by_rank,
+                self._views)
             if not obs.exact_by_rank:
                 conflict = obs.path_conflict(s.cell, new_cell, s.plan, s.rank)
         else:

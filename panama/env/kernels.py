@@ -216,11 +216,13 @@ def bookkeeping(on_goal: torch.Tensor, on_goal_old: torch.Tensor, reached: torch
     return terms, total, reached_out, arrival_out, t_new, coll, conf
 
 
-class _NumpyViews:
+class NumpyViews:
     """``tensor.numpy()`` of long-lived tensors, kept per tensor object: the call costs a few µs,
-    and a step passes a dozen tables that change only when episodes reset."""
+    and a step passes a dozen tables that change only when episodes reset. Each env owns one
+    (the views keep their tensors alive, so a process-wide cache would pin dropped envs' tables).
+    """
 
-    def __init__(self, size: int = 32) -> None:
+    def __init__(self, size: int = 16) -> None:
         self.size = size
         self._views: dict[int, tuple[torch.Tensor, np.ndarray]] = {}
 
@@ -235,12 +237,9 @@ class _NumpyViews:
         return view
 
 
-_np = _NumpyViews()
-
-
 def vector_features(cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
                     plan: torch.Tensor, scaled_row: torch.Tensor, scaled_col: torch.Tensor,
-                    k: int) -> torch.Tensor:
+                    k: int, views: NumpyViews) -> torch.Tensor:
     """(B, N, 3 + 2k) float32 vector observations (as Observer._vector computes them).
 
     The spatial window stays a torch ``index_select``: it runs at memory speed already, while
@@ -248,15 +247,15 @@ def vector_features(cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tenso
     """
     b, n = cell.shape
     out = torch.empty(b, n, 3 + 2 * k)
-    _vector(cell.numpy(), _np(goal), on_goal.numpy(), plan.numpy(), _np(scaled_row),
-            _np(scaled_col), out.numpy())
+    _vector(cell.numpy(), views(goal), on_goal.numpy(), plan.numpy(), views(scaled_row),
+            views(scaled_col), out.numpy())
     return out
 
 
 def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goal: torch.Tensor,
                map_id: torch.Tensor, moves: torch.Tensor, paths: torch.Tensor, plan: torch.Tensor,
                tiebreak: torch.Tensor, dynamic: torch.Tensor, pad_index: torch.Tensor, m: int,
-               intentions: bool) -> tuple[torch.Tensor, ...]:
+               intentions: bool, views: NumpyViews) -> tuple[torch.Tensor, ...]:
     """Run the kernel on CPU tensors; ``dynamic`` (B, 2, Hp, Wp) is patched in place.
 
     Args:
@@ -266,6 +265,7 @@ def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goa
         pad_index: (H*W,) int64 padded flat index of each cell; m: intention cells per agent.
         intentions: maintain the intention channel and path conflicts (Observer.exact_by_rank);
             False leaves both to the pairwise torch code.
+        views: the caller's cache of numpy views of the long-lived tables.
 
     Returns:
         new cell, distance, plan (B, N, K), rank (int64); on_goal, blocked, path conflict (bool).
@@ -277,9 +277,10 @@ def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goa
     plan_out = torch.empty(b, n, k, dtype=torch.int64)
     plane = dynamic.shape[2] * dynamic.shape[3]
     i, f = ints.numpy(), flags.numpy()
-    _move_phase(cell.numpy(), action.numpy(), rank.numpy(), _np(goal), _np(map_id), _np(moves),
-                _np(paths), plan.numpy(), _np(tiebreak), _np(dynamic).reshape(b, 2 * plane),
-                _np(pad_index), plane, m, intentions, hw, i[0], i[1], plan_out.numpy(), i[2],
+    np_ = views
+    _move_phase(cell.numpy(), action.numpy(), rank.numpy(), np_(goal), np_(map_id), np_(moves),
+                np_(paths), plan.numpy(), np_(tiebreak), np_(dynamic).reshape(b, 2 * plane),
+                np_(pad_index), plane, m, intentions, hw, i[0], i[1], plan_out.numpy(), i[2],
                 f[0], f[1], f[2])
     new_cell, d, new_rank = ints.unbind(0)
     on_goal, blocked, conflict = flags.unbind(0)
@@ -287,4 +288,4 @@ def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goa
     return out
 
 
-__all__ = ["bookkeeping", "move_phase", "vector_features"]
+__all__ = ["NumpyViews", "bookkeeping", "move_phase", "vector_features"]

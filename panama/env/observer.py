@@ -120,6 +120,7 @@ class Observer:
         self.chunk = 4096  # agents per gather + rank-test chunk (bounds the chunk's working set)
         # the vector features as one compiled pass (kernels.vector_features) instead of 5 ops
         self.compiled = compiled and self.device.type == "cpu"
+        self._views = kernels.NumpyViews()
 
     # ----------------------------------------------------------------------------------- spec
     def spec(self, batch_shape: torch.Size) -> Composite:
@@ -274,7 +275,7 @@ class Observer:
             self._mark_pairwise(spatial[:, :, 2], cell, plan, rank)
         if self.compiled:
             vector = kernels.vector_features(cell, goal, on_goal, plan, self.scaled_row,
-                                             self.scaled_col, self.k)
+                                             self.scaled_col, self.k, self._views)
         else:
             vector = self._vector(cell, goal, on_goal, plan)
         return spatial, vector

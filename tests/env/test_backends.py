@@ -133,3 +133,18 @@ def test_partial_reset_through_a_transformed_env():
     assert td["agents", "observation", "spatial"].shape == (3, 4, 4, 15, 15)
     assert torch.equal(td["agents", "observation", "spatial"][[0, 2]], before[[0, 2]])
     assert td["step_count"].squeeze(-1).tolist() == [1, 0, 1]
+
+
+def test_a_dropped_env_frees_its_tables():
+    # the compiled path caches numpy views per env, so dropping the env frees its path tables
+    import gc
+    import weakref
+
+    env = PanamaEnv(EnvConfig(map="random-32-32-10", num_agents=4), batch_size=[2])
+    td = env.reset()
+    td["agents", "action"] = torch.ones(2, 4, dtype=torch.int64)
+    env.step(td)
+    paths = weakref.ref(env.state.paths)
+    del env, td
+    gc.collect()
+    assert paths() is None
