@@ -1,18 +1,23 @@
-"""The move phase of a step as one compiled CPU kernel (numba), equal to the torch ops.
+"""The CPU step as compiled kernels (numba), equal bit for bit to the torch ops.
 
-Why: on CPU the torch version of this phase is ~40 small ops per step (scatter, gather,
-argsort, pointer doubling); at a few thousand agents per call their dispatch and intermediate
+Why: on CPU the torch version of a step is ~60 small ops (scatter, gather, argsort, pointer
+doubling, the reward terms); at a few thousand agents per call their dispatch and intermediate
 tensors cost more than the work. One pass per env over its N agents does the same in a
-fraction of the time. The torch ops (conflicts.py, fields.path_rows, priority.py,
-Observer.path_conflict / update) stay the reference and the path for other devices; a property
-test checks both give identical trajectories.
+fraction of the time. The torch ops (conflicts.py, fields.path_rows, priority.py, reward.py,
+Observer.path_conflict / update / _vector) stay the reference and the path for other devices;
+tests/env/test_backends.py checks that both give identical TensorDicts and states.
 
-Per env, in order (the same rules as conflicts.py):
-  bumps via the move table; swaps stop both agents; vertex conflicts go to the best rank (a stayer
-  holds its cell); a mover whose chain of "agent on my target" ends at a stayer stays (chains that
-  end at an empty cell or close a rotation move); path conflicts read the intention layer of time
-  t; distances and plans from the path tables; ranks by (on goal, distance, tie-break); the
-  dynamic layers (agents, -min rank of intentions) are patched to time t + 1.
+Three kernels:
+  move_phase, per env in order (the same rules as conflicts.py): bumps via the move table; swaps
+    stop both agents; vertex conflicts go to the best rank (a stayer holds its cell); a mover
+    whose chain of "agent on my target" ends at a stayer stays (chains that end at an empty cell
+    or close a rotation move); path conflicts read the intention layer of time t; distances and
+    plans from the path tables; ranks by (on goal, distance, tie-break); the dynamic layers
+    (agents, -min rank of intentions) are patched to time t + 1.
+  bookkeeping: every reward term and their sum (the same float operations as RewardFn.terms),
+    first arrivals, arrival steps and the episode counters.
+  vector_features: the (3 + 2k) vector observation.
+The observation window gather is not here: torch's index_select already runs at memory speed.
 """
 
 from __future__ import annotations
@@ -21,8 +26,9 @@ import numba
 import numpy as np
 import torch
 
+from panama.env.priority import ON_GOAL_OFFSET
+
 _UNKNOWN, _MOVES, _BLOCKED = 0, 1, 2
-_ON_GOAL_OFFSET = 1 << 50  # as in priority.py
 
 
 @numba.njit(cache=True, boundscheck=False, nogil=True)
@@ -108,7 +114,7 @@ def _move_phase(cell, action, rank, goal, map_id, moves, paths, plan, tiebreak, 
         # (keys are distinct and change little per step, so this is ~O(N))
         for i in range(n):
             kk = out_d[b, i] * n + tiebreak[b, i]
-            key[i] = kk + _ON_GOAL_OFFSET if out_on_goal[b, i] else kk
+            key[i] = kk + ON_GOAL_OFFSET if out_on_goal[b, i] else kk
             order[rank[b, i]] = i
         for r in range(1, n):
             j = order[r]

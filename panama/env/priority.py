@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 
-_ON_GOAL_OFFSET = 1 << 50  # larger than any distance * N + tie-break
+ON_GOAL_OFFSET = 1 << 50  # larger than any distance * N + tie-break
 
 
 def priority_ranks(
@@ -26,7 +26,7 @@ def priority_ranks(
     """
     n = dist.shape[-1]
     key = dist.to(torch.int64) * n + tiebreak
-    key = torch.where(on_goal, key + _ON_GOAL_OFFSET, key)
+    key = torch.where(on_goal, key + ON_GOAL_OFFSET, key)
     order = torch.argsort(key, dim=-1)  # (..., N) agent ids from highest to lowest priority
     ranks = torch.arange(n, device=dist.device).expand_as(order)
     return torch.empty_like(order).scatter_(-1, order, ranks)
