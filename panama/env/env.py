@@ -271,14 +271,13 @@ class PanamaEnv(EnvBase):
         if rows is None or tensordict is None:
             return super()._reset_proc_data(tensordict, tensordict_reset)
         tensordict.pop("_reset", None)
-        produced = set(tensordict_reset.keys(True, True))
-        for key in tensordict.keys(True, True):
-            value = tensordict.get(key)
+        produced = dict(tensordict_reset.items(True, True))
+        held = dict(tensordict.items(True, True))
+        for key, value in held.items():
             if key not in produced and isinstance(value, torch.Tensor):
                 value[rows] = 0
-        for key in produced:
-            value = tensordict_reset.get(key)
-            target = tensordict.get(key, None)
+        for key, value in produced.items():
+            target = held.get(key)
             if (target is None or target.shape[1:] != value.shape[1:]
                     or target.dtype != value.dtype):
                 target = torch.zeros((self._nb, *value.shape[1:]), dtype=value.dtype,
@@ -299,19 +298,19 @@ class PanamaEnv(EnvBase):
         """Start new episodes in env rows (R,): map_ids (R,), starts/goals (R, N, 2),
         tiebreak (R, N)."""
         s, dev, w = self.state, self.device, self.width
-        paths = torch.stack([FIELD_STORE.lookup(self._pool[int(m)], g, self._plan_len)
-                             for m, g in zip(map_ids, goals, strict=True)]).to(dev)
+        for r, m, g in zip(rows.tolist(), map_ids, goals, strict=True):
+            FIELD_STORE.lookup(self._pool[int(m)], g, self._plan_len, out=s.paths[r])
         st = torch.as_tensor(starts, dtype=torch.int64, device=dev)
         gl = torch.as_tensor(goals, dtype=torch.int64, device=dev)
         cell, goal = st[..., 0] * w + st[..., 1], gl[..., 0] * w + gl[..., 1]  # (R, N)
         mid = torch.as_tensor(map_ids, dtype=torch.int64, device=dev)
         tb = torch.as_tensor(tiebreak, dtype=torch.int64, device=dev)
-        d, plan = path_rows(paths, cell)
+        d, plan = path_rows(s.paths, cell, rows)
         on_goal = cell == goal
         rank = priority_ranks(d, on_goal, tb)
         zeros = torch.zeros(len(rows), dtype=torch.int64, device=dev)
         s.assign_rows(
-            rows, cell=cell, goal=goal, map_id=mid, free=self._pool_free[mid], paths=paths,
+            rows, cell=cell, goal=goal, map_id=mid, free=self._pool_free[mid],
             tiebreak=tb, rank=rank, plan=plan, d=d, on_goal=on_goal, reached=on_goal,
             arrival=torch.zeros_like(cell), t=zeros, collisions=zeros, path_conflicts=zeros,
             sinr_sum=zeros.double(), sinr_min=torch.full((len(rows),), float("inf"), device=dev),

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from threading import Lock
 
+import numba
 import numpy as np
 import torch
 
@@ -31,6 +32,8 @@ def successor_tables(fields: np.ndarray) -> np.ndarray:
     Returns:
         (A, H*W) int64 flat successor cell; a cell is its own successor on the goal and where
         the goal is unreachable (the path stays put, as in ``next_cells``).
+
+    Vectorized numpy; the reference for the compiled :func:`path_tables`.
     """
     a, h, w = fields.shape
     flat = np.arange(h * w, dtype=np.int64).reshape(h, w)
@@ -50,17 +53,43 @@ def table_dtype(cells: int) -> torch.dtype:
     return torch.int16 if cells < 2**15 else torch.int32
 
 
-def path_tables(fields: np.ndarray, k: int) -> np.ndarray:
-    """(A, H, W) int32 fields -> (A, H*W, 1 + k) rows [distance, next k planned cells]."""
+@numba.njit(cache=True, nogil=True)
+def _path_tables(fields, k, out):  # pragma: no cover - compiled
+    a_total, h, w = fields.shape
+    succ = np.empty(h * w, np.int64)
+    for a in range(a_total):
+        f = fields[a]
+        for r in range(h):
+            for c in range(w):
+                d, s = f[r, c], r * w + c
+                if d > 0:  # first neighbour one step closer, in the order up, down, left, right
+                    if r > 0 and f[r - 1, c] == d - 1:
+                        s -= w
+                    elif r + 1 < h and f[r + 1, c] == d - 1:
+                        s += w
+                    elif c > 0 and f[r, c - 1] == d - 1:
+                        s -= 1
+                    elif c + 1 < w and f[r, c + 1] == d - 1:
+                        s += 1
+                succ[r * w + c] = s
+        for cell in range(h * w):
+            out[a, cell, 0] = f[cell // w, cell % w]
+            cur = cell
+            for j in range(k):
+                cur = succ[cur]
+                out[a, cell, 1 + j] = cur
+
+
+def path_tables(fields: np.ndarray, k: int, dtype: type = np.int64) -> np.ndarray:
+    """(A, H, W) int32 fields -> (A, H*W, 1 + k) rows [distance, next k planned cells] of
+    ``dtype`` (the store writes int16 / int32 tables directly).
+
+    Compiled: a reset builds the tables of every new goal, and the vectorized numpy version
+    (``successor_tables`` + k gathers, kept as the reference) takes ~3 ms per 8 warehouse goals.
+    """
     a, h, w = fields.shape
-    succ = successor_tables(fields)  # (A, H*W)
-    out = np.empty((a, h * w, 1 + k), dtype=np.int64)
-    out[..., 0] = fields.reshape(a, h * w)
-    cur = np.broadcast_to(np.arange(h * w), (a, h * w))
-    rows = np.arange(a)[:, None]
-    for j in range(k):
-        cur = succ[rows, cur]
-        out[..., 1 + j] = cur
+    out = np.empty((a, h * w, 1 + k), dtype=dtype)
+    _path_tables(np.ascontiguousarray(fields, dtype=np.int32), k, out)
     return out
 
 
@@ -76,8 +105,10 @@ class FieldStore:
     def __len__(self) -> int:
         return len(self._data)
 
-    def lookup(self, grid: GridMap, goals: np.ndarray, k: int) -> torch.Tensor:
-        """(A, 2) int goals on ``grid`` -> (A, H*W, 1 + k) path tables (CPU, ``table_dtype``)."""
+    def lookup(self, grid: GridMap, goals: np.ndarray, k: int,
+               out: torch.Tensor | None = None) -> torch.Tensor:
+        """(A, 2) int goals on ``grid`` -> (A, H*W, 1 + k) path tables (``table_dtype``), on the
+        CPU, or copied into ``out`` (any device; one copy instead of stack + copy)."""
         goals = np.asarray(goals, dtype=np.int64).reshape(-1, 2)
         key = grid.content_hash
         cells = (goals[:, 0] * grid.width + goals[:, 1]).tolist()
@@ -91,13 +122,18 @@ class FieldStore:
         missing = sorted({c for c in cells if c not in found})
         if missing:
             miss = np.array([[c // grid.width, c % grid.width] for c in missing], dtype=np.int64)
-            tables = path_tables(distance_fields(grid, miss), k)
             dtype = table_dtype(grid.height * grid.width)
+            np_dtype = np.int16 if dtype == torch.int16 else np.int32
+            tables = torch.from_numpy(path_tables(distance_fields(grid, miss), k, np_dtype))
             with self._lock:
                 for j, c in enumerate(missing):
-                    found[c] = torch.from_numpy(tables[j]).to(dtype)
+                    found[c] = tables[j].clone()  # its own storage, so the LRU frees it alone
                     self._put((key, c, k), found[c])
-        return torch.stack([found[c] for c in cells])
+        if out is None:
+            return torch.stack([found[c] for c in cells])
+        for j, c in enumerate(cells):
+            out[j].copy_(found[c])
+        return out
 
     def _put(self, key: tuple[str, int, int], table: torch.Tensor) -> None:
         if key in self._data:
@@ -112,21 +148,23 @@ class FieldStore:
 FIELD_STORE = FieldStore()
 
 
-def path_rows(paths: torch.Tensor, cell: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+def path_rows(paths: torch.Tensor, cell: torch.Tensor,
+              rows: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """Distance and planned cells of each agent at ``cell``.
 
     Args:
         paths: (B, N, H*W, 1 + K) path tables of each agent's goal.
-        cell: (B, N) int64 flat cells.
+        cell: (B, N) int64 flat cells, or (R, N) for the envs ``rows`` (R,) only.
 
     Returns:
         dist (B, N) int64 and plan (B, N, K) int64 (padded with the goal once it is reached).
     """
     b, n, hw, width = paths.shape
-    agent_base = torch.arange(b * n, device=cell.device).view(b, n) * hw
-    rows = torch.index_select(paths.view(b * n * hw, width), 0, (agent_base + cell).view(-1))
-    rows = rows.view(b, n, width).to(torch.int64)
-    return rows[..., 0], rows[..., 1:]
+    envs = torch.arange(b, device=cell.device) if rows is None else rows
+    agent_base = (envs.unsqueeze(-1) * n + torch.arange(n, device=cell.device)) * hw
+    out = torch.index_select(paths.view(b * n * hw, width), 0, (agent_base + cell).view(-1))
+    out = out.view(*cell.shape, width).to(torch.int64)
+    return out[..., 0], out[..., 1:]
 
 
 __all__ = ["FIELD_STORE", "FieldStore", "path_rows", "path_tables", "successor_tables",

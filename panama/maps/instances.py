@@ -2,10 +2,30 @@
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 from panama.maps.components import largest_component
 from panama.maps.grid import GridMap
+
+_CELLS: OrderedDict[str, np.ndarray] = OrderedDict()  # map hash -> largest component's cells
+
+
+def component_cells(grid: GridMap) -> np.ndarray:
+    """(F, 2) int64 cells of the largest free component, cached per map content (a reset
+    samples every episode on one of a few maps; labelling costs ~0.2 ms per call)."""
+    key = grid.content_hash
+    cells = _CELLS.get(key)
+    if cells is None:
+        cells = np.argwhere(largest_component(grid))
+        cells.setflags(write=False)
+        _CELLS[key] = cells
+        if len(_CELLS) > 64:
+            _CELLS.popitem(last=False)
+    else:
+        _CELLS.move_to_end(key)
+    return cells
 
 
 def sample_instance(
@@ -27,7 +47,7 @@ def sample_instance(
         raise ValueError(f"num_agents must be >= 1, got {num_agents}")
     if not 0.0 <= swap_fraction <= 1.0:
         raise ValueError(f"swap_fraction must be in [0, 1], got {swap_fraction}")
-    cells = np.argwhere(largest_component(grid))  # (F, 2) int64
+    cells = component_cells(grid)  # (F, 2) int64
     if num_agents > len(cells):
         raise ValueError(
             f"{grid.name}: {num_agents} agents need {num_agents} distinct free cells in one "

@@ -9,6 +9,7 @@ from panama.maps import (
     component_labels,
     load_map,
     make_map,
+    parse_ascii,
     random_map,
     room_map,
     sample_instance,
@@ -100,3 +101,13 @@ def test_warehouse_layout_small():
         "#.........#",
         "###########",
     ]
+
+
+def test_component_cells_are_the_largest_component_and_cached():
+    from panama.maps.instances import component_cells
+
+    grid = parse_ascii("..#...\n..#...")  # components of 4 and 6 cells
+    cells = component_cells(grid)
+    assert sorted(map(tuple, cells.tolist())) == [(r, c) for r in range(2) for c in (3, 4, 5)]
+    assert component_cells(parse_ascii("..#...\n..#...")) is cells  # same content, same entry
+    assert not cells.flags.writeable
