@@ -27,6 +27,8 @@ from panama.env.types import EnvState
 from panama.maps import GridMap
 
 _CLAIM_FREE = torch.iinfo(torch.int64).max
+# Reset outputs that are functions of the state alone (valid for every env after a reset).
+_STATE_OBSERVATIONS = (keys.SPATIAL, keys.VECTOR)
 # Changing these changes specs or the observer: build a new env instead.
 _FIXED_FIELDS = ("num_agents", "fov_radius", "waypoints", "comm_steps", "comm_range_factor",
                  "network")
@@ -246,7 +248,6 @@ class PanamaEnv(EnvBase):
         if (self.fast_partial_reset and self._own_reset and 0 < rows.numel() < self._nb
                 and len(self.batch_size) == 1 and not self.run_type_checks):
             self._partial_rows = rows
-            return self._output(step=None, rows=rows)
         return self._output(step=None)
 
     def reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
@@ -260,12 +261,15 @@ class PanamaEnv(EnvBase):
 
     def _reset_proc_data(self, tensordict: TensorDictBase | None,
                          tensordict_reset: TensorDictBase) -> TensorDictBase:
-        """Partial resets write the reset envs' rows into the input TensorDict in place.
+        """Partial resets without TorchRL's ``where`` over every leaf of the batch.
 
-        TorchRL's generic path merges a full-batch reset output into the input with ``where``
-        over every leaf (the whole observation, ~3.6 KB per agent, for one finished env). The
-        result here is the same — reset rows take the new values, entries the reset does not
-        produce (the action, ...) become 0 there, as TorchRL pads them — at O(rows) cost.
+        TorchRL merges the reset output into the input TensorDict leaf by leaf. Here the
+        observations are taken whole from the reset output, which already holds the running
+        envs' current observations (they are computed from the state, which only the reset rows
+        changed); the small leaves are copied with the reset rows replaced, and entries the
+        reset does not produce (the action, ...) get 0 there, as TorchRL pads them. The result
+        equals TorchRL's (tested), and no tensor of the input is written: the input's leaves
+        are usually the ``"next"`` entries of the step that just ended.
         """
         rows, self._partial_rows = self._partial_rows, None
         if rows is None or tensordict is None:
@@ -275,15 +279,19 @@ class PanamaEnv(EnvBase):
         held = dict(tensordict.items(True, True))
         for key, value in held.items():
             if key not in produced and isinstance(value, torch.Tensor):
+                value = value.clone()
                 value[rows] = 0
+                tensordict.set(key, value)
         for key, value in produced.items():
-            target = held.get(key)
-            if (target is None or target.shape[1:] != value.shape[1:]
-                    or target.dtype != value.dtype):
-                target = torch.zeros((self._nb, *value.shape[1:]), dtype=value.dtype,
-                                     device=value.device)
-                tensordict.set(key, target)
-            target[rows] = value
+            if key not in _STATE_OBSERVATIONS:
+                target = held.get(key)
+                if target is None or target.shape != value.shape or target.dtype != value.dtype:
+                    target = torch.zeros_like(value)
+                else:
+                    target = target.clone()
+                target[rows] = value[rows]
+                value = target
+            tensordict.set(key, value)
         return tensordict
 
     def _new_episodes(self, rows: torch.Tensor) -> None:
@@ -411,30 +419,19 @@ class PanamaEnv(EnvBase):
         return next_tensordict
 
     # -------------------------------------------------------------------------------- output
-    def _output(self, step: tuple | None, rows: torch.Tensor | None = None) -> TensorDictBase:
-        """The step (or reset) TensorDict; with ``rows`` (a partial reset of a 1-D batch) only
-        those envs' entries, batch (R,), for :meth:`_reset_proc_data` to write in place."""
-        s, n, dev = self.state, self.num_agents, self.device
+    def _output(self, step: tuple | None) -> TensorDictBase:
+        s, b, n, dev = self.state, self._nb, self.num_agents, self.device
+        bs, lead = self.batch_size, torch.Size((*self.batch_size, n))
         new = TensorDict._new_unsafe
-        obs_args = (s.cell, s.goal, s.on_goal, s.plan, s.rank)
-        if rows is None:
-            b, bs = self._nb, self.batch_size
 
-            def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
-                return x if len(bs) == 1 else x.view(*bs, *x.shape[1:])
-        else:
-            b, bs = len(rows), torch.Size((len(rows),))
+        def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
+            return x if len(bs) == 1 else x.view(*bs, *x.shape[1:])
 
-            def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (R, ...)
-                return x[rows]
-
-            obs_args = tuple(x[rows] for x in obs_args)
-        lead = torch.Size((*bs, n))
-        spatial, vector = self.observer.observe(*obs_args, rows=rows)
-        if step is None:  # full-batch leaves, like every other one; sh() selects the rows
-            terms = self._reward.zero_terms(self._nb, dev)
-            blocked = conflict = torch.zeros(self._nb, n, dtype=torch.bool, device=dev)
-            terminated = torch.zeros(self._nb, 1, dtype=torch.bool, device=dev)
+        spatial, vector = self.observer.observe(s.cell, s.goal, s.on_goal, s.plan, s.rank)
+        if step is None:
+            terms = self._reward.zero_terms(b, dev)
+            blocked = conflict = torch.zeros(b, n, dtype=torch.bool, device=dev)
+            terminated = torch.zeros(b, 1, dtype=torch.bool, device=dev)
             truncated = terminated.clone()
             link = None
             if self._links is not None:
@@ -451,25 +448,20 @@ class PanamaEnv(EnvBase):
                 "path_conflict": sh(conflict)}
         if link is not None:
             info.update(sinr_db=sh(link[1]), rate_bps=sh(link[2]), blackout=sh(link[3]))
-        flat = [x if rows is None else x[rows] for x in (done, terminated, truncated)]  # (b, 1)
-        flags = torch.stack(flat).unsqueeze(2).expand(3, b, n, 1)
-        # one real copy for the three per-agent flags (an expanded view would break in-place
-        # writes such as a partial reset's)
+        flags = torch.stack([done, terminated, truncated]).unsqueeze(2).expand(3, b, n, 1)
+        # one real copy for the three per-agent flags (an expanded view breaks in-place writes)
         flags = flags.reshape(3, *lead, 1).contiguous()
-        if rows is None:
-            spatial, vector = sh(spatial), sh(vector)
         agents = {
-            "observation": new({"spatial": spatial, "vector": vector}, batch_size=lead,
+            "observation": new({"spatial": sh(spatial), "vector": sh(vector)}, batch_size=lead,
                                device=dev),
-            "reward_terms": new({k: sh(v).view(*lead, 1) for k, v in terms.items()},
+            "reward_terms": new({k: v.view(*lead, 1) for k, v in terms.items()},
                                 batch_size=lead, device=dev),
             "info": new(info, batch_size=lead, device=dev),
             "done": flags[0], "terminated": flags[1], "truncated": flags[2],
         }
         if step is not None:
-            agents["reward"] = sh(total).view(*lead, 1)
-        episode = {k: sh(v).view(*bs, 1)
-                   for k, v in episode_values(s, self.cfg.network).items()}
+            agents["reward"] = total.view(*lead, 1)
+        episode = {k: v.view(*bs, 1) for k, v in episode_values(s, self.cfg.network).items()}
         return new(
             {keys.AGENTS: new(agents, batch_size=lead, device=dev),
              keys.EPISODE: new(episode, batch_size=bs, device=dev),

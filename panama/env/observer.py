@@ -231,16 +231,14 @@ class Observer:
 
     # ---------------------------------------------------------------------------- observation
     def observe(self, cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
-                plan: torch.Tensor, rank: torch.Tensor,
-                rows: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        """Observations of all agents (of envs ``rows`` only, when given).
+                plan: torch.Tensor, rank: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Observations of all agents.
 
         Args:
             cell, goal: (B, N) int64 flat cells.
             on_goal: (B, N) bool.
             plan: (B, N, >=max(k, m)) int64 planned cells.
             rank: (B, N) int64 priorities.
-            rows: (R,) env indices the arguments belong to (then B = R), default all envs.
 
         Returns:
             spatial (B, N, 4, V, V) float32 and vector (B, N, 3 + 2k) float32.
@@ -248,18 +246,10 @@ class Observer:
         b, n = cell.shape
         r, v = self.r, self.v
         a = b * n
-        shape = (b, n, self.channels, v, v)
-        if rows is None:
-            spatial = self._ring.take(shape, torch.float32, self.device)
-        else:  # a few reset envs: a small fresh tensor, so the ring keeps the full-batch buffers
-            spatial = torch.empty(shape, device=self.device)
+        spatial = self._ring.take((b, n, self.channels, v, v), torch.float32, self.device)
         rows_view = self._rows_view
         top_left = take(self._window_index, cell).unsqueeze(-1)  # (B, N, 1) within a plane
-        if rows is None:
-            index = torch.add(top_left, self._env_rows.unsqueeze(1), out=self._index)
-        else:
-            index = top_left + self._env_rows[rows].unsqueeze(1)
-        index = index.view(a, -1)
+        index = torch.add(top_left, self._env_rows.unsqueeze(1), out=self._index).view(a, -1)
         out = spatial.view(a, self.channels, v, v)
         thresh = (0.5 - rank.to(torch.float32)).view(a, 1, 1)
         for lo in range(0, a, self.chunk):

@@ -148,3 +148,30 @@ def test_a_dropped_env_frees_its_tables():
     del env, td
     gc.collect()
     assert paths() is None
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_auto_reset_keeps_the_finished_step_intact(fast):
+    # step_and_maybe_reset: the reset must not write into the "next" entries of the step that
+    # just ended (they are the terminal transition a collector stores)
+    cfg = EnvConfig(map="random-32-32-10", num_agents=4, max_steps=3)
+    env = PanamaEnv(cfg, batch_size=[3], seed=5)
+    env.fast_partial_reset = fast
+    td = env.reset()
+    gen = torch.Generator().manual_seed(1)
+    for t in range(3):
+        td["agents", "action"] = torch.randint(0, 5, (3, 4), generator=gen)
+        if t == 2:
+            env.state.t = torch.tensor([2, 0, 0])  # only env 0 reaches max_steps
+        out, td = env.step_and_maybe_reset(td)
+    nxt = out["next"]
+    assert nxt["done"].squeeze(-1).tolist() == [True, False, False]
+    assert nxt["episode", "length"].squeeze(-1).tolist() == [3, 1, 1]
+    assert nxt["agents", "done"][0].all() and not nxt["agents", "done"][1:].any()
+    assert td["episode", "length"].squeeze(-1).tolist() == [0, 1, 1]  # the new episode
+    assert not td["done"].any()
+    # the running envs continue from the step's observation; the reset env starts afresh
+    spatial = ("agents", "observation", "spatial")
+    assert torch.equal(td[spatial][1:], nxt[spatial][1:])
+    assert torch.equal(td["agents", "action"][1:], out["agents", "action"][1:])
+    assert not td["agents", "action"][0].any()
