@@ -95,10 +95,9 @@ class PanamaEnv(EnvBase):
                              f"{cfg.num_agents}")
         self._network_builder = network_builder
         self._state: EnvState | None = None
-        # partial resets write only the reset rows (see _reset_proc_data); False = TorchRL's path
+        # partial resets skip TorchRL's where-merge (see _reset_proc_data); False = TorchRL's path
         self.fast_partial_reset = True
         self._partial_rows: torch.Tensor | None = None
-        self._own_reset = False
         self._observer: Observer | None = None
         self._stage_pending = False
         self._seed = cfg.seed if seed is None else int(seed)
@@ -245,19 +244,13 @@ class PanamaEnv(EnvBase):
             rows = torch.arange(self._nb, device=self.device)
         if rows.numel():
             self._new_episodes(rows)
-        if (self.fast_partial_reset and self._own_reset and 0 < rows.numel() < self._nb
+        # consumed by _reset_proc_data right after (a wrapper calling _reset directly never
+        # reaches it, and the next _reset clears it)
+        self._partial_rows = None
+        if (self.fast_partial_reset and 0 < rows.numel() < self._nb
                 and len(self.batch_size) == 1 and not self.run_type_checks):
             self._partial_rows = rows
         return self._output(step=None)
-
-    def reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
-        """TorchRL's ``reset``; marks the call so that ``_reset`` may return only the reset rows
-        (a wrapper such as TransformedEnv calls ``_reset`` directly and gets the full batch)."""
-        self._own_reset = True
-        try:
-            return super().reset(tensordict, **kwargs)
-        finally:
-            self._own_reset = False
 
     def _reset_proc_data(self, tensordict: TensorDictBase | None,
                          tensordict_reset: TensorDictBase) -> TensorDictBase:

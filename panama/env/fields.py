@@ -19,34 +19,6 @@ import torch
 from panama.maps.grid import GridMap
 from panama.planning import distance_fields
 
-_DR = (-1, 1, 0, 0)  # neighbour order = action order up, down, left, right
-_DC = (0, 0, -1, 1)
-
-
-def successor_tables(fields: np.ndarray) -> np.ndarray:
-    """Greedy next cell of every cell for each field.
-
-    Args:
-        fields: (A, H, W) int32 BFS distances, -1 on blocked / unreachable cells.
-
-    Returns:
-        (A, H*W) int64 flat successor cell; a cell is its own successor on the goal and where
-        the goal is unreachable (the path stays put, as in ``next_cells``).
-
-    Vectorized numpy; the reference for the compiled :func:`path_tables`.
-    """
-    a, h, w = fields.shape
-    flat = np.arange(h * w, dtype=np.int64).reshape(h, w)
-    succ = np.broadcast_to(flat, (a, h, w)).copy()
-    done = fields <= 0  # (A, H, W) already decided: goal, blocked or unreachable
-    pad = np.pad(fields, ((0, 0), (1, 1), (1, 1)), constant_values=-2)
-    for dr, dc in zip(_DR, _DC, strict=True):
-        nb = pad[:, 1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w]  # (A, H, W) neighbour distance
-        take = ~done & (nb == fields - 1)
-        succ[take] = np.broadcast_to(flat + (dr * w + dc), (a, h, w))[take]
-        done |= take
-    return succ.reshape(a, h * w)
-
 
 def table_dtype(cells: int) -> torch.dtype:
     """int16 when every cell index and distance fits, else int32."""
@@ -84,8 +56,8 @@ def path_tables(fields: np.ndarray, k: int, dtype: type = np.int64) -> np.ndarra
     """(A, H, W) int32 fields -> (A, H*W, 1 + k) rows [distance, next k planned cells] of
     ``dtype`` (the store writes int16 / int32 tables directly).
 
-    Compiled: a reset builds the tables of every new goal, and the vectorized numpy version
-    (``successor_tables`` + k gathers, kept as the reference) takes ~3 ms per 8 warehouse goals.
+    Compiled: a reset builds the tables of every new goal, and a vectorized numpy version (the
+    reference in tests/env/test_path_tables.py) takes ~3 ms per 8 warehouse goals.
     """
     a, h, w = fields.shape
     out = np.empty((a, h * w, 1 + k), dtype=dtype)
@@ -167,5 +139,4 @@ def path_rows(paths: torch.Tensor, cell: torch.Tensor,
     return out[..., 0], out[..., 1:]
 
 
-__all__ = ["FIELD_STORE", "FieldStore", "path_rows", "path_tables", "successor_tables",
-           "table_dtype"]
+__all__ = ["FIELD_STORE", "FieldStore", "path_rows", "path_tables", "table_dtype"]

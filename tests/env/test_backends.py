@@ -94,8 +94,8 @@ def test_backend_choice():
 
 
 @pytest.mark.parametrize("network", [False, True])
-def test_partial_reset_in_place_equals_torchrl_merge(network):
-    # the O(rows) in-place partial reset gives exactly what TorchRL's generic where-merge gives
+def test_fast_partial_reset_equals_torchrl_merge(network):
+    # the partial reset without TorchRL's where-merge gives exactly what the merge gives
     cfg = EnvConfig(map="random-32-32-10", num_agents=6, max_steps=50, network=network,
                     map_pool_size=2)
     envs = [PanamaEnv(cfg, batch_size=[5], seed=11) for _ in range(2)]

@@ -6,9 +6,24 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from panama.env.fields import path_tables, successor_tables
+from panama.env.fields import path_tables
 from panama.maps import parse_ascii
 from panama.planning import distance_fields, next_cells
+
+
+def successor_tables(fields: np.ndarray) -> np.ndarray:
+    """(A, H, W) fields -> (A, H*W) greedy next cell (up, down, left, right), vectorized numpy."""
+    a, h, w = fields.shape
+    flat = np.arange(h * w, dtype=np.int64).reshape(h, w)
+    succ = np.broadcast_to(flat, (a, h, w)).copy()
+    done = fields <= 0  # goal, blocked or unreachable: the cell is its own successor
+    pad = np.pad(fields, ((0, 0), (1, 1), (1, 1)), constant_values=-2)
+    for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+        nb = pad[:, 1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w]
+        take = ~done & (nb == fields - 1)
+        succ[take] = np.broadcast_to(flat + (dr * w + dc), (a, h, w))[take]
+        done |= take
+    return succ.reshape(a, h * w)
 
 
 def reference_tables(fields: np.ndarray, k: int) -> np.ndarray:
