@@ -20,8 +20,10 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 from torchrl._utils import timeit
+from torchrl.objectives import SoftUpdate
 
 from panama.models import build_qnet, make_exploration, make_qvalue_policy
 from panama.training import TrainConfig, Trainer
@@ -29,7 +31,6 @@ from panama.training.buffer import (
     BufferConfig,
     bytes_per_transition,
     make_replay_buffer,
-    per_agent_transitions,
     update_priorities,
 )
 from panama.training.checkpoint import CheckpointConfig, observation_shape
@@ -43,12 +44,14 @@ from panama.training.curriculum import CurriculumConfig, stage_env_config
 from panama.training.loss import (
     AlgoConfig,
     OptimConfig,
+    QLoss,
     learn_step,
-    make_loss,
     make_optimizer,
-    make_target_updater,
+    torchrl_dqn_loss,
 )
+from panama.training.precision import resolve_precision
 from panama.training.run_logger import LoggerConfig
+from panama.training.transitions import per_agent_transitions
 
 
 def _policy(cfg: TrainConfig):
@@ -78,33 +81,79 @@ def bench_collection(kind: str, workers: int, seconds: float, start_method: str)
         close_collector(col)
 
 
-def bench_learner(seconds: float, batch_size: int = 64) -> float:
+def _learner_case(name: str, rb_items, batch_size: int, precision: str, n_step: int):
+    """One learner configuration: a prepared step function over its own buffer."""
     cfg = TrainConfig()
-    policy = _policy(cfg)
-    algo = AlgoConfig(batch_size=batch_size)
-    loss = make_loss(policy, algo)
-    updater = make_target_updater(loss, algo)
-    opt = make_optimizer(loss.parameters(), OptimConfig())
+    torch.manual_seed(0)
+    qnet = build_qnet(cfg.model, observation_shape(cfg.env))
     rb, beta = make_replay_buffer(
         BufferConfig(capacity=50_000), batch_size, observation_shape(cfg.env)
     )
-    env = make_train_env(_stage0(cfg), 16, seed=7)
-    with torch.no_grad():
-        rb.extend(per_agent_transitions(env.rollout(200, break_when_any_done=False)))
+    rb.extend(rb_items[n_step])
+    if name == "torchrl":  # the previous default: TorchRL DQNLoss + SoftUpdate, fp32
+        policy = make_qvalue_policy(qnet)
+        loss = torchrl_dqn_loss(policy, AlgoConfig(batch_size=batch_size, n_step=1))
+        updater = SoftUpdate(loss, tau=0.005)
+        opt = torch.optim.AdamW(loss.parameters(), lr=1e-4)
+
+        def step() -> None:
+            sample = rb.sample()
+            value = loss(sample)["loss"]
+            opt.zero_grad(set_to_none=True)
+            value.backward()
+            torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)
+            opt.step()
+            updater.step()
+            abs_td = sample.get("td_error").clamp_min(0).sqrt()
+            update_priorities(rb, sample, abs_td)
+            beta.step()
+
+        return step
+    algo = AlgoConfig(batch_size=batch_size, precision=precision, n_step=n_step)
+    qloss = QLoss(qnet, algo, margin=0.8, margin_weight=1.0)
+    opt = make_optimizer(qnet.parameters(), OptimConfig(), batch_size)
 
     def step() -> None:
         sample = rb.sample()
-        learn_step(sample, loss, opt, updater, 1.0)
-        update_priorities(rb, sample)
+        abs_td, _ = learn_step(sample, qloss, opt, 1.0)
+        update_priorities(rb, sample, abs_td, 1.0)
         beta.step()
 
-    for _ in range(10):
-        step()
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        step()
-        n += 1
-    return n / (time.perf_counter() - t0)
+    return step
+
+
+LEARNER_CASES = [  # (label, loss, batch, precision, n_step)
+    ("previous default: TorchRL DQNLoss, fp32, batch 64, TD(0)", "torchrl", 64, "fp32", 1),
+    ("QLoss fp32, batch 64, 3-step + margin", "qloss", 64, "fp32", 3),
+    ("QLoss bf16, batch 64, 3-step + margin", "qloss", 64, "bf16", 3),
+    ("QLoss fp32, batch 256, 3-step + margin", "qloss", 256, "fp32", 3),
+    ("new default: QLoss bf16, batch 256, 3-step + margin", "qloss", 256, "bf16", 3),
+    ("QLoss bf16, batch 512, 3-step + margin", "qloss", 512, "bf16", 3),
+]
+
+
+def bench_learner(seconds: float, rounds: int = 3) -> list[tuple[str, int, float]]:
+    """Learned transitions/s of each case, interleaved in ``rounds`` so all see the same load."""
+    cfg = TrainConfig()
+    env = make_train_env(_stage0(cfg), 16, seed=7)
+    with torch.no_grad():
+        rollout = env.rollout(200, break_when_any_done=False)
+    items = {n: per_agent_transitions(rollout, n, 0.99, expert=True) for n in (1, 3)}
+    steps = [_learner_case(c[1], items, c[2], c[3], c[4]) for c in LEARNER_CASES]
+    for step in steps:  # warm-up: oneDNN builds its kernels per shape and precision
+        for _ in range(10):
+            step()
+    rates: list[list[float]] = [[] for _ in LEARNER_CASES]
+    for _ in range(rounds):
+        for i, step in enumerate(steps):
+            n, t0 = 0, time.perf_counter()
+            while time.perf_counter() - t0 < seconds / rounds:
+                step()
+                n += 1
+            rates[i].append(n / (time.perf_counter() - t0))
+    return [
+        (c[0], c[2], float(np.median(r))) for c, r in zip(LEARNER_CASES, rates, strict=True)
+    ]
 
 
 def bench_memory() -> tuple[float, float]:
@@ -169,12 +218,16 @@ def main() -> None:
         flush=True,
     )
 
-    ups = bench_learner(args.seconds)
     print(
-        f"\n| learner | updates/s | transitions/s |\n|---|---|---|\n"
-        f"| batch 64 | {ups:.1f} | {ups * 64:,.0f} |",
-        flush=True,
+        f"\nLearner (PRB sample + decode, loss, backward, clip, AdamW, soft update, priorities, "
+        f"beta), torch threads {torch.get_num_threads()}, precision auto -> "
+        f"{resolve_precision('cpu', 'auto')}; medians of 3 interleaved rounds"
     )
+    print("| learner | updates/s | transitions/s | vs previous |\n|---|---|---|---|")
+    results = bench_learner(args.seconds * len(LEARNER_CASES) / 2)
+    base = results[0][1] * results[0][2]
+    for label, batch, ups in results:
+        print(f"| {label} | {ups:.1f} | {ups * batch:,.0f} | {ups * batch / base:.2f}x |")
 
     loop = bench_loop(args.loop_agent_steps, 2, args.start_method)
     print(

@@ -1,6 +1,6 @@
 # Top-level training config. Defaults live in typed dataclasses (panama.training.config.TrainConfig,
 # registered as "train_schema" by panama/train.py); this file only selects group options and
-# overrides values. Presets: experiment=smoke | learning_curve | network.
+# overrides values. Presets: experiment=smoke | learning_curve | network | paper.
 defaults:
   - train_schema
   - env: default
@@ -10,6 +10,7 @@ defaults:
   - buffer: prioritized
   - collector: async
   - curriculum: default
+  - demos: dqfd
   - logger: default
   - _self_
   - experiment: null

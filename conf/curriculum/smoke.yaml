@@ -5,4 +5,5 @@ stages:
 threshold: 0.9
 eval_interval_agent_steps: 512
 eval_episodes: 16
+heldout_episodes: 16
 max_stage_agent_steps: 0

@@ -21,6 +21,9 @@ algo:
 buffer:
   capacity: 4096
   beta_anneal_updates: 64
+demos:
+  episodes: 8
+  pretrain_updates: 16
 curriculum:
   stop_stage: 0
 logger:

@@ -14,9 +14,11 @@ from panama.env.generator import (
     RandomInstances,
     ScenarioInstances,
     make_generator,
+    pool_map_seeds,
 )
 
 __all__ = [
     "EnvConfig", "FixedInstances", "InstanceGenerator", "PanamaEnv", "RandomInstances",
     "RewardConfig", "ScenarioInstances", "keys", "make_env", "make_generator",
+    "pool_map_seeds",
 ]

@@ -72,9 +72,23 @@ class EnvConfig:
         comm_steps: m planned cells each agent broadcasts as its intention.
         comm_range_factor: intentions are heard within Chebyshev range
             ``floor(comm_range_factor * fov_radius)``.
-        swap_fraction: share of agent pairs (2k, 2k+1) generated as swapped (head-on) pairs.
+        swap_fraction: share of agent pairs (2k, 2k+1) generated as swapped (head-on) pairs in
+            the episodes that plant pairs (all but the ``uniform_fraction`` share).
+        uniform_fraction: share of episodes drawn MovingAI-style instead: N distinct starts and
+            N distinct goals uniformly at random in the largest component, no planted pairs, so
+            start-goal distances follow the map's own spread (as in MovingAI's random
+            scenarios and the curriculum's held-out evaluation). Drawn per episode from the
+            env's seeded RNG. Default 0 keeps the design's episodes (every pair planted with
+            the default ``swap_fraction``); a policy trained only on those fails on uniform
+            instances, so training for them wants a share here (e.g. 0.5).
         map_pool_size: generated map instances kept per env (fields and SINR maps are cached per
-            instance); a ``.map`` path or a scenario uses its single map.
+            instance); a ``.map`` path or a scenario uses its single map. Every env draws its
+            own pool from its seed: a training run sees ``num_workers`` pools per stage (and per
+            collector restart), i.e. 16 obstacle layouts with the default 8 and 2 workers.
+            Raise it (e.g. 64) for more layouts; the cost is building the pool (about 8 ms per
+            32x32 map on one core, at construction and at each ``set_seed`` with a new seed), a
+            small per-map move table, and the SINR map of each pool map with the network on.
+            Seed-free families (``empty``, ``warehouse``) and ``.map`` paths have one layout.
         scenario: a MovingAI ``.scen`` path; the first ``num_agents`` agents are used every
             episode (their map is ``map`` if it is a ``.map`` path, else found beside the file).
         starts / goals: explicit (row, col) starts and goals, used every episode (on the first
@@ -95,6 +109,7 @@ class EnvConfig:
     comm_steps: int = 5
     comm_range_factor: float = 2.0
     swap_fraction: float = 1.0
+    uniform_fraction: float = 0.0
     map_pool_size: int = 8
     scenario: str | None = None
     starts: list[list[int]] | None = None
@@ -123,6 +138,10 @@ class EnvConfig:
             raise ValueError(f"{owner}.comm_range_factor must be >= 0, got {self.comm_range_factor}")
         if not 0.0 <= _number(owner, "swap_fraction", self.swap_fraction) <= 1.0:
             raise ValueError(f"{owner}.swap_fraction must be in [0, 1], got {self.swap_fraction}")
+        if not 0.0 <= _number(owner, "uniform_fraction", self.uniform_fraction) <= 1.0:
+            raise ValueError(
+                f"{owner}.uniform_fraction must be in [0, 1], got {self.uniform_fraction}"
+            )
         if not isinstance(self.network, bool):
             raise ValueError(f"{owner}.network must be a bool, got {self.network!r}")
         if isinstance(self.reward, Mapping):

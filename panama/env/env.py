@@ -32,8 +32,8 @@ _STATE_OBSERVATIONS = (keys.SPATIAL, keys.VECTOR)
 # Changing these changes specs or the observer: build a new env instead.
 _FIXED_FIELDS = ("num_agents", "fov_radius", "waypoints", "comm_steps", "comm_range_factor",
                  "network")
-_POOL_FIELDS = ("map", "map_pool_size", "swap_fraction", "scenario", "starts", "goals",
-                "wireless")
+_POOL_FIELDS = ("map", "map_pool_size", "swap_fraction", "uniform_fraction", "scenario", "starts",
+                "goals", "wireless")
 
 
 class PanamaEnv(EnvBase):
@@ -203,7 +203,7 @@ class PanamaEnv(EnvBase):
 
     # ------------------------------------------------------------------------------- stages
     def set_stage(self, max_steps: int | None = None, **changes: Any) -> EnvConfig:
-        """Change knobs that keep the specs, e.g. ``max_steps``, ``map``, ``swap_fraction``.
+        """Change knobs that keep the specs, e.g. ``max_steps``, ``map``, ``uniform_fraction``.
 
         ``max_steps`` may be given positionally, e.g. through a multi-process collector's
         ``map_fn("env.set_stage", list_of_args=[(300,)] * workers)``.

@@ -3,7 +3,8 @@
 Three generators (jumanji style, passed to ``PanamaEnv(generator=...)`` or chosen from the config
 by :func:`make_generator`):
 - :class:`RandomInstances`: seeded instances of a map family (or one ``.map`` file), fresh
-  starts/goals each episode with swapped pairs (``swap_fraction``);
+  starts/goals each episode: MovingAI-style uniform ones (``uniform_fraction`` of episodes) or
+  with swapped pairs (``swap_fraction``);
 - :class:`ScenarioInstances`: the first N agents of a MovingAI ``.scen``, every episode;
 - :class:`FixedInstances`: explicit starts and goals on a given map, every episode.
 """
@@ -21,11 +22,23 @@ from panama.maps import GridMap, find_map_for, load_scenario, make_map, sample_i
 
 @dataclass(frozen=True)
 class Task:
-    """One episode's instance: which pool map, and (N, 2) int64 (row, col) starts and goals."""
+    """One episode's instance: which pool map, and (N, 2) int64 (row, col) starts and goals.
+
+    ``uniform`` marks a MovingAI-style episode (no planted pairs), so a test or a metric can
+    tell the two kinds apart without guessing from the cells.
+    """
 
     map_index: int
     starts: np.ndarray
     goals: np.ndarray
+    uniform: bool = False
+
+
+def pool_map_seeds(seed: int, pool_size: int) -> list[int]:
+    """Generator seeds of the ``pool_size`` maps an env seeded ``seed`` builds (a pure function
+    of the two, so the trainer can keep training pools off the evaluation maps without building
+    any map)."""
+    return [int(s) for s in np.random.SeedSequence(seed).generate_state(pool_size)]
 
 
 def _is_path(name: str) -> bool:
@@ -63,24 +76,36 @@ class RandomInstances(InstanceGenerator):
         map_name: family name or ``.map`` path (a path gives a pool of one map).
         num_agents: N.
         pool_size: number of map instances, generated from ``seed``.
-        swap_fraction: share of swapped pairs.
+        swap_fraction: share of swapped pairs in the episodes that plant them.
+        uniform_fraction: share of MovingAI-style episodes (``swap_fraction=0``).
     """
 
     def __init__(self, map_name: str, num_agents: int, pool_size: int = 8,
-                 swap_fraction: float = 1.0) -> None:
+                 swap_fraction: float = 1.0, uniform_fraction: float = 0.0) -> None:
         super().__init__(num_agents)
         self.map_name, self.pool_size, self.swap_fraction = map_name, pool_size, swap_fraction
+        self.uniform_fraction = uniform_fraction
 
     def build_pool(self, seed: int) -> list[GridMap]:
         if _is_path(self.map_name):
             return [make_map(self.map_name)]
-        seeds = np.random.SeedSequence(seed).generate_state(self.pool_size)
-        return [make_map(self.map_name, seed=int(s)) for s in seeds]
+        return [make_map(self.map_name, seed=s) for s in pool_map_seeds(seed, self.pool_size)]
 
     def sample(self, rng: np.random.Generator, pool: list[GridMap]) -> Task:
         i = int(rng.integers(len(pool)))
-        starts, goals = sample_instance(pool[i], self.num_agents, rng, self.swap_fraction)
-        return Task(i, starts, goals)
+        uniform = self._draw_uniform(rng)
+        swap = 0.0 if uniform else self.swap_fraction
+        starts, goals = sample_instance(pool[i], self.num_agents, rng, swap)
+        return Task(i, starts, goals, uniform)
+
+    def _draw_uniform(self, rng: np.random.Generator) -> bool:
+        # Fractions 0 and 1 draw nothing: with 0 the episodes are exactly those of a generator
+        # without the option (same RNG stream), with 1 exactly sample_instance(swap_fraction=0).
+        if self.uniform_fraction <= 0.0:
+            return False
+        if self.uniform_fraction >= 1.0:
+            return True
+        return bool(rng.random() < self.uniform_fraction)
 
 
 class ScenarioInstances(InstanceGenerator):
@@ -143,8 +168,9 @@ def make_generator(cfg: EnvConfig) -> InstanceGenerator:
                                  cfg.map if _is_path(cfg.map) else None)
     if cfg.starts is not None:
         return FixedInstances(cfg.map, np.asarray(cfg.starts), np.asarray(cfg.goals))
-    return RandomInstances(cfg.map, cfg.num_agents, cfg.map_pool_size, cfg.swap_fraction)
+    return RandomInstances(cfg.map, cfg.num_agents, cfg.map_pool_size, cfg.swap_fraction,
+                           cfg.uniform_fraction)
 
 
 __all__ = ["FixedInstances", "InstanceGenerator", "RandomInstances", "ScenarioInstances", "Task",
-           "make_generator"]
+           "make_generator", "pool_map_seeds"]

@@ -97,6 +97,9 @@ class DualStreamQNet(nn.Module):
         self.spatial_shape = tuple(spatial_shape)
         self.vector_dim = vector_dim
         self.reset_parameters()
+        # NHWC convolutions: oneDNN's bf16 kernels run 1.5-1.7x faster on them than on NCHW
+        # (batch 256-1024, benchmarks/bench_train.py); the same layout suits CUDA tensor cores.
+        self.spatial.to(memory_format=torch.channels_last)
 
     def reset_parameters(self) -> None:
         """Kaiming-uniform weights (ReLU gain) and zero biases on every conv/linear layer."""
@@ -107,7 +110,8 @@ class DualStreamQNet(nn.Module):
 
     def forward(self, spatial: torch.Tensor, vector: torch.Tensor) -> torch.Tensor:
         lead = spatial.shape[: -len(self.spatial_shape)]
-        s = spatial.reshape(-1, *self.spatial_shape)  # (L, C, V, V)
+        s = spatial.reshape(-1, *self.spatial_shape)  # (L, C, V, V), stored NHWC
+        s = s.contiguous(memory_format=torch.channels_last)
         v = vector.reshape(-1, self.vector_dim)  # (L, D)
         if self.vector_signs:
             v = torch.cat([v, torch.sign(v)], dim=-1)  # (L, 2D)

@@ -1,13 +1,11 @@
 """Prioritized replay of per-agent transitions (TorchRL ``TensorDictPrioritizedReplayBuffer``).
 
-Every agent's step is one transition (parameter sharing): a collector batch ``[*B, T]`` with
-agents ``[*B, T, N]`` becomes ``[B*T*N]`` items with the same nested keys, so DQNLoss, the
+Items are the per-agent n-step transitions of ``panama.training.transitions``, so the loss, the
 importance weights and the priorities are all per agent. Each agent transition carries its own
 priority p = (|delta| + eps) ** alpha: a conflict that only one agent of an episode gets wrong is
-replayed for that agent, not for its N-1 teammates.
-
-Termination is the episode's (all agents on their goals), broadcast to every agent; time-limit
-truncation bootstraps (terminated stays False); post-arrival transitions are kept.
+replayed for that agent, not for its N-1 teammates. Demonstrations (DQfD) are written first and
+then protected: the writer wraps around behind them, so the agent's own data never overwrites
+them, and their priorities carry a bonus.
 """
 
 from __future__ import annotations
@@ -16,7 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from tensordict import TensorDict, TensorDictBase
+import torch
+from tensordict import TensorDictBase
 from torchrl.data import (
     LazyMemmapStorage,
     LazyTensorStorage,
@@ -24,10 +23,11 @@ from torchrl.data import (
     TensorDictPrioritizedReplayBuffer,
 )
 from torchrl.data.replay_buffers.scheduler import LinearScheduler
+from torchrl.data.replay_buffers.writers import TensorDictRoundRobinWriter
 
-from panama.env import keys as K
 from panama.models.policy import ObservationShape
 from panama.training.compact import CompactObservations
+from panama.training.transitions import EXPERT
 
 PRIORITY_KEY = "td_error"
 
@@ -72,6 +72,50 @@ class BufferConfig:
             raise ValueError("buffer.vector_dtype must be float16 or float32")
 
 
+class ProtectedPrefixWriter(TensorDictRoundRobinWriter):
+    """Round-robin writer that never overwrites the first ``protected`` slots.
+
+    ``protect()`` after writing the demonstrations freezes everything written so far; later
+    writes cycle through slots ``[protected, capacity)``.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.protected = 0
+
+    def protect(self) -> int:
+        """Freeze the slots written so far; returns how many are protected."""
+        if self._write_count != self._cursor:
+            raise RuntimeError("protect() must follow the first writes, before any wrap-around")
+        self.protected = self._cursor
+        return self.protected
+
+    def extend(self, data: TensorDictBase) -> torch.Tensor:  # type: ignore[override]
+        size = self._storage._max_size_along_dim0(batched_data=data)
+        free = size - self.protected
+        if free <= 0:
+            raise RuntimeError(f"buffer of {size} holds {self.protected} protected items")
+        raw = torch.arange(self._cursor, self._cursor + len(data), dtype=torch.long)
+        index = self.protected + (raw - self.protected) % free  # (M,) int64
+        self._cursor = int(self.protected + (self._cursor + len(data) - self.protected) % free)
+        self._write_count += len(data)
+        data.set("index", index)
+        self._storage.set(index, data)
+        self._mark_update_entities(index)
+        return index
+
+    def _empty(self, empty_write_count: bool = True) -> None:
+        super()._empty(empty_write_count)
+        self.protected = 0
+
+    def state_dict(self) -> dict[str, object]:
+        return super().state_dict() | {"protected": self.protected}
+
+    def load_state_dict(self, state_dict: dict[str, object]) -> None:
+        self.protected = int(state_dict.pop("protected", 0))  # type: ignore[call-overload]
+        super().load_state_dict(state_dict)
+
+
 def _memory(capacity: int, scratch_dir: Path) -> Storage:
     return LazyTensorStorage(capacity)
 
@@ -105,49 +149,29 @@ def make_replay_buffer(
         batch_size=batch_size,
         transform=transform,
     )
+    rb._writer = ProtectedPrefixWriter()  # the constructor takes no writer argument
+    rb._writer.register_storage(rb._storage)
     beta = LinearScheduler(rb, "beta", final_value=cfg.beta_end, num_steps=cfg.beta_anneal_updates)
     return rb, beta
 
 
-def update_priorities(rb: TensorDictPrioritizedReplayBuffer, sample: TensorDictBase) -> None:
-    """Set p = (|delta| + eps) ** alpha for the sampled items.
+def update_priorities(
+    rb: TensorDictPrioritizedReplayBuffer,
+    sample: TensorDictBase,
+    abs_td: torch.Tensor,
+    expert_bonus: float = 0.0,
+) -> None:
+    """Set p = (|delta| + eps + bonus * expert) ** alpha for the sampled items.
 
-    DQNLoss writes the *squared* TD error into ``sample["td_error"]``; the sampler computes
-    ``(value + eps) ** alpha``, so hand it |delta| = sqrt(squared error).
+    ``abs_td`` is |delta| (M,) from the loss; DQfD's demonstration bonus eps_d is added for the
+    items flagged ``("agents", "expert")`` so demonstrations keep being replayed. The sampler
+    adds eps and raises to alpha itself.
     """
-    squared = sample.get(PRIORITY_KEY)  # (M, 1) float32
-    sample.set(PRIORITY_KEY, squared.clamp_min(0.0).sqrt())
-    rb.update_tensordict_priority(sample)
-
-
-def per_agent_transitions(batch: TensorDictBase) -> TensorDict:
-    """Collector batch ``[*B, T]`` -> per-agent transitions ``[B*T*N]`` (keys under ``agents``).
-
-    Keeps only what the loss reads: observation and action at t; observation, reward and the
-    done flags at t+1. The episode's root ``terminated``/``truncated`` (``[..., 1]``) are
-    broadcast to every agent, overriding whatever per-agent flags the env reports.
-    """
-    flat = batch.reshape(-1)  # (E,)
-    agents = flat.get(K.AGENTS)  # (E, N)
-    nxt = flat.get(("next", K.AGENTS))
-    e, n = agents.batch_size
-    terminated = flat.get(("next", "terminated")).unsqueeze(1).expand(e, n, 1)  # (E, N, 1) bool
-    truncated = flat.get(("next", "truncated")).unsqueeze(1).expand(e, n, 1)
-    now = TensorDict(
-        observation=agents.get("observation"), action=agents.get("action"), batch_size=(e, n)
-    )
-    later = TensorDict(
-        observation=nxt.get("observation"),
-        reward=nxt.get("reward"),
-        terminated=terminated.clone(),
-        truncated=truncated.clone(),
-        done=(terminated | truncated),
-        batch_size=(e, n),
-    )
-    out = TensorDict(
-        {K.AGENTS: now, "next": TensorDict({K.AGENTS: later}, batch_size=(e, n))}, batch_size=(e, n)
-    )
-    return out.reshape(-1)
+    priority = abs_td.detach().float().reshape(-1).cpu()
+    expert = sample.get(EXPERT, None)
+    if expert_bonus and expert is not None:
+        priority = priority + expert_bonus * expert.reshape(-1).float().cpu()
+    rb.update_priority(sample.get("index"), priority)
 
 
 def bytes_per_transition(rb: TensorDictPrioritizedReplayBuffer) -> float:

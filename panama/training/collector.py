@@ -87,10 +87,35 @@ def make_train_env(
     return TransformedEnv(env, RewardSum(in_keys=[keys.REWARD], out_keys=[EPISODE_REWARD]))
 
 
-def worker_seeds(seed: int, stage: int, generation: int, count: int) -> list[int]:
-    """Distinct env seeds per (run seed, stage, collector generation, worker)."""
-    state = np.random.SeedSequence([seed, stage, generation]).generate_state(count)
-    return [int(s) % (2**31 - 1) for s in state]
+def worker_seeds(
+    seed: int,
+    stage: int,
+    generation: int,
+    count: int,
+    excluded: Callable[[int], bool] | None = None,
+) -> list[int]:
+    """Distinct env seeds per (run seed, stage, collector generation, worker).
+
+    A seed that repeats an earlier one or that ``excluded`` rejects (the trainer rejects seeds
+    whose map pool would share a map with an evaluation env) is skipped and the next value of
+    the same stream takes its place, so the seeds stay a function of the arguments and are
+    today's seeds whenever nothing is skipped.
+    """
+    stream = np.random.SeedSequence([seed, stage, generation])
+    seeds: list[int] = []
+    drawn = count
+    while len(seeds) < count:
+        if drawn > 1024 * count:  # a predicate that rejects (nearly) everything is a bug
+            raise ValueError(f"worker_seeds: no {count} acceptable seeds in {drawn // 2} draws")
+        seeds.clear()
+        for value in stream.generate_state(drawn):  # a longer draw extends a shorter one
+            s = int(value) % (2**31 - 1)
+            if s not in seeds and not (excluded is not None and excluded(s)):
+                seeds.append(s)
+            if len(seeds) == count:
+                break
+        drawn *= 2
+    return seeds
 
 
 def _env_fns(

@@ -18,8 +18,15 @@ from panama.training.buffer import BufferConfig
 from panama.training.checkpoint import CheckpointConfig
 from panama.training.collector import CollectorConfig
 from panama.training.curriculum import CurriculumConfig
+from panama.training.demos import DemoConfig
 from panama.training.loss import AlgoConfig, OptimConfig
 from panama.training.run_logger import LoggerConfig
+
+
+def _training_env() -> EnvConfig:
+    """The design's env with half of the training episodes MovingAI-style (uniform starts and
+    goals) next to the planted head-on pairs, so training covers what evaluation uses."""
+    return EnvConfig(uniform_fraction=0.5)
 
 
 @dataclass
@@ -37,6 +44,9 @@ class TrainConfig:
         resume: a run dir or ``.pt`` file to continue from ("" = fresh run).
         name: experiment name (wandb run name, logs).
         env: base env config; each curriculum stage overrides map, num_agents and max_steps.
+            Default: the design's env with ``uniform_fraction=0.5``.
+        demos: demonstrations made by the project's planners (DQfD); see
+            ``panama.training.demos``.
     """
 
     seed: int = 0
@@ -45,13 +55,14 @@ class TrainConfig:
     total_agent_steps: int = 0
     resume: str = ""
     name: str = "panama"
-    env: EnvConfig = field(default_factory=EnvConfig)
+    env: EnvConfig = field(default_factory=_training_env)
     model: QNetConfig = field(default_factory=QNetConfig)
     algo: AlgoConfig = field(default_factory=AlgoConfig)
     optim: OptimConfig = field(default_factory=OptimConfig)
     buffer: BufferConfig = field(default_factory=BufferConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+    demos: DemoConfig = field(default_factory=DemoConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
 
@@ -75,6 +86,7 @@ CONFIG_GROUPS: dict[str, type] = {
     "buffer": BufferConfig,
     "collector": CollectorConfig,
     "curriculum": CurriculumConfig,
+    "demos": DemoConfig,
     "logger": LoggerConfig,
 }
 

@@ -5,8 +5,15 @@ setting comes from the base ``env`` config. A new N changes the specs, so each s
 collectors (and a new, empty replay buffer). The policy graduates when its greedy success rate
 (epsilon = 0, ``ExplorationType.DETERMINISTIC``) on ``eval_episodes`` held-out episodes reaches
 ``threshold``. The evaluation env is seeded with ``eval_seed + stage`` at every evaluation, so
-each evaluation of a stage sees the same maps and instances, none of which training saw
-(training workers draw their own 31-bit seeds; their map pools are different generator draws).
+each evaluation of a stage sees the same maps and instances, none of which training saw.
+
+Next to it, a held-out evaluation (``heldout_episodes``, seed ``heldout_seed + stage``) plays
+MovingAI-style instances (uniform random starts and goals, :func:`heldout_env_config`) on maps
+of the stage's family that neither training nor the stage's own evaluation uses: it reports
+how the policy does on the instances users evaluate on. Graduation uses only the stage's own
+evaluation. Training workers draw their own seeds, and the trainer skips any whose map pool
+would share a generator seed with an evaluation env (:func:`evaluation_map_seeds`); seed-free
+families (``empty``, ``warehouse``) have a single layout that every env shares.
 """
 
 from __future__ import annotations
@@ -20,7 +27,7 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
-from panama.env import EnvConfig, keys
+from panama.env import EnvConfig, keys, pool_map_seeds
 
 
 @dataclass
@@ -56,6 +63,14 @@ class CurriculumConfig:
         eval_interval_agent_steps: agent-steps of training between two evaluations.
         eval_episodes: held-out episodes per evaluation (one batched env of that size).
         eval_seed: seed of the evaluation env of stage 0 (stage k uses eval_seed + k).
+        heldout_episodes: MovingAI-style held-out episodes per evaluation (uniform random
+            starts and goals on maps no other env of the run uses), reported as
+            ``eval/heldout_*`` next to the stage's own evaluation and as ``heldout_success`` at
+            graduation, which still uses only the stage's own evaluation. 100 like
+            ``eval_episodes`` (standard error of a success rate <= 0.05); 0 turns it off.
+        heldout_seed: seed of the held-out env of stage 0 (stage k uses heldout_seed + k); its
+            range of seeds must not overlap ``eval_seed``'s, else the two would share maps
+            (the default is a million away from it).
         max_stage_agent_steps: agent-steps budget of one stage (0 = unlimited).
         advance_on_budget: when a stage's budget runs out without graduation, move on to the
             next stage (True) or end the run (False).
@@ -68,6 +83,8 @@ class CurriculumConfig:
     eval_interval_agent_steps: int = 200_000
     eval_episodes: int = 100
     eval_seed: int = 1_000_003
+    heldout_episodes: int = 100
+    heldout_seed: int = 2_000_003
     max_stage_agent_steps: int = 50_000_000
     advance_on_budget: bool = False
 
@@ -82,6 +99,19 @@ class CurriculumConfig:
             raise ValueError("curriculum.threshold must be in (0, 1]")
         if self.eval_interval_agent_steps < 1 or self.eval_episodes < 1:
             raise ValueError("curriculum.eval_interval_agent_steps, eval_episodes must be >= 1")
+        if self.heldout_episodes < 0:
+            raise ValueError(
+                f"curriculum.heldout_episodes must be >= 0, got {self.heldout_episodes}"
+            )
+        for name in ("eval_seed", "heldout_seed"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"curriculum.{name} must be >= 0, got {getattr(self, name)}")
+        if abs(self.heldout_seed - self.eval_seed) < len(self.stages):
+            raise ValueError(
+                f"curriculum.heldout_seed={self.heldout_seed} must be at least "
+                f"len(stages)={len(self.stages)} away from eval_seed={self.eval_seed}: stage k "
+                f"seeds both envs with seed + k, and equal seeds give equal maps"
+            )
 
     @property
     def last_stage(self) -> int:
@@ -98,6 +128,29 @@ def stage_env_config(base: EnvConfig, stage: StageConfig) -> EnvConfig:
     return dataclasses.replace(
         base, map=stage.map, num_agents=stage.num_agents, max_steps=stage.max_steps
     )
+
+
+def heldout_env_config(stage_env: EnvConfig) -> EnvConfig:
+    """The held-out env config of a stage: ``stage_env`` with every episode MovingAI-style."""
+    return dataclasses.replace(stage_env, uniform_fraction=1.0)
+
+
+def evaluation_seeds(cur: CurriculumConfig) -> list[int]:
+    """Env seeds of every stage's evaluation envs (the stage's own, then the held-out ones)."""
+    stages = range(len(cur.stages))
+    heldout = [cur.heldout_seed + k for k in stages] if cur.heldout_episodes else []
+    return [cur.eval_seed + k for k in stages] + heldout
+
+
+def evaluation_map_seeds(cur: CurriculumConfig, pool_size: int) -> frozenset[int]:
+    """Generator seeds of every map in an evaluation env's pool, over all stages (a stage's
+    family may recur in a later stage, so training avoids every stage's evaluation maps)."""
+    return frozenset(m for s in evaluation_seeds(cur) for m in pool_map_seeds(s, pool_size))
+
+
+def shares_map(reserved: frozenset[int], pool_size: int, env_seed: int) -> bool:
+    """Whether an env seeded ``env_seed`` would build a pool map with a seed in ``reserved``."""
+    return not reserved.isdisjoint(pool_map_seeds(env_seed, pool_size))
 
 
 @torch.no_grad()

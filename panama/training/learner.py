@@ -1,7 +1,8 @@
-"""The learning side of the run: network, policies, loss, target updater, optimizer, epsilon.
+"""The learning side of the run: network, policies, loss, optimizer, epsilon.
 
 Built in TorchRL sota order: model (shared Q-network -> greedy ``QValueModule`` policy ->
-``EGreedyModule`` actor), loss (``DQNLoss``, TD(0)), target updater (``SoftUpdate``), optimizer.
+``EGreedyModule`` actor), loss (``QLoss``: n-step Double DQN + DQfD's large margin, with its
+soft-updated target copy), optimizer (learning rate scaled to the batch).
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from torchrl.data.replay_buffers.scheduler import LinearScheduler
 from panama.models import ObservationShape, build_qnet, make_exploration, make_qvalue_policy
 from panama.training.buffer import update_priorities
 from panama.training.config import TrainConfig
-from panama.training.loss import learn_step, make_loss, make_optimizer, make_target_updater
+from panama.training.loss import QLoss, learn_step, make_optimizer
+from panama.training.precision import resolve_precision
 from panama.training.schedules import LinearSchedule
 
 
@@ -31,9 +33,17 @@ class Learner:
             self.policy, a.eps_init, a.eps_end, a.eps_anneal_agent_steps, cfg.model.num_actions
         )
         self.eps_schedule = LinearSchedule(a.eps_init, a.eps_end, a.eps_anneal_agent_steps)
-        self.loss = make_loss(self.policy, a)
-        self.target_updater = make_target_updater(self.loss, a)
-        self.optimizer = make_optimizer(self.loss.parameters(), cfg.optim)
+        demos = cfg.demos
+        self.loss = QLoss(
+            self.qnet,
+            a,
+            margin=demos.margin,
+            margin_weight=demos.margin_weight if demos.enabled else 0.0,
+            device=device,
+        )
+        self.expert_bonus = demos.priority_bonus if demos.enabled else 0.0
+        self.optimizer = make_optimizer(self.qnet.parameters(), cfg.optim, a.batch_size)
+        self.precision = resolve_precision(device, a.precision)
 
     @property
     def epsilon(self) -> float:
@@ -46,31 +56,27 @@ class Learner:
     def learn(
         self, rb: TensorDictPrioritizedReplayBuffer, beta: LinearScheduler, steps: int
     ) -> dict[str, float]:
-        """``steps`` learning steps from ``rb``; mean loss and pre-clip grad norm."""
-        losses, grads = [], []
+        """``steps`` learning steps from ``rb``; means of the logged parts (loss, grad norm...)."""
+        logs: dict[str, list[float]] = {}
         for _ in range(steps):
             sample = rb.sample().to(self.device)
-            loss, grad = learn_step(
-                sample, self.loss, self.optimizer, self.target_updater, self.max_grad_norm
-            )
-            update_priorities(rb, sample)  # p = (|delta| + eps) ** alpha
+            abs_td, parts = learn_step(sample, self.loss, self.optimizer, self.max_grad_norm)
+            update_priorities(rb, sample, abs_td, self.expert_bonus)
             beta.step()
-            losses.append(loss)
-            grads.append(grad)
-        if not losses:
-            return {}
-        return {"train/loss": float(np.mean(losses)), "train/grad_norm": float(np.mean(grads))}
+            for name, value in parts.items():
+                logs.setdefault(name, []).append(value)
+        return {f"train/{name}": float(np.mean(v)) for name, v in logs.items()}
 
     def state_dict(self) -> dict[str, Any]:
         return {
             "model": self.qnet.state_dict(),
-            "loss": self.loss.state_dict(),  # online + target network, gamma
+            "target": self.loss.target.state_dict(),
             "optimizer": self.optimizer.state_dict(),
             "actor": self.actor.state_dict(),  # eps (and eps_init / eps_end) buffers
         }
 
     def load_state_dict(self, payload: dict[str, Any]) -> None:
-        self.loss.load_state_dict(payload["loss"])
         self.qnet.load_state_dict(payload["model"])
+        self.loss.target.load_state_dict(payload["target"])
         self.optimizer.load_state_dict(payload["optimizer"])
         self.actor.load_state_dict(payload["actor"])

@@ -28,6 +28,8 @@ class TrainState:
     stage: int = 0
     stage_agent_steps: int = 0
     stage_updates: int = 0
+    demo_transitions: int = 0
+    pretrain_updates: int = 0
     last_eval_stage_agent_steps: int = 0
     collector_generation: int = 0
     update_carry: float = 0.0

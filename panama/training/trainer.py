@@ -13,6 +13,7 @@ import logging
 import random
 import time
 from dataclasses import asdict
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,7 @@ from torchrl._utils import timeit
 from torchrl.collectors import BaseCollector
 
 from panama.env import EnvConfig, make_env
-from panama.training.buffer import make_replay_buffer, per_agent_transitions
+from panama.training.buffer import make_replay_buffer
 from panama.training.checkpoint import (
     LAST,
     load_checkpoint,
@@ -41,10 +42,18 @@ from panama.training.collector import (
     worker_seeds,
 )
 from panama.training.config import TrainConfig, flat_hparams
-from panama.training.curriculum import greedy_evaluation, stage_env_config
+from panama.training.curriculum import (
+    evaluation_map_seeds,
+    greedy_evaluation,
+    heldout_env_config,
+    shares_map,
+    stage_env_config,
+)
+from panama.training.demos import expert_rollouts, resolve_planner
 from panama.training.learner import Learner
 from panama.training.run_logger import RunLogger, git_revision
 from panama.training.run_state import EpisodeStats, StopSignals, TrainState, resolve_device
+from panama.training.transitions import per_agent_transitions
 
 log = logging.getLogger("panama.training")
 
@@ -89,7 +98,8 @@ class Trainer:
     def train_iteration(self, batch: TensorDictBase) -> dict[str, float]:
         """Store one collector batch, learn from replay, refresh epsilon and the actors."""
         with timeit("store"):
-            transitions = per_agent_transitions(batch)  # (B*T*N,) per-agent items
+            a = self.cfg.algo
+            transitions = per_agent_transitions(batch, a.n_step, a.gamma)  # (B*T*N,) items
             self.rb.extend(transitions)
         s = self.state
         s.batches += 1
@@ -192,9 +202,29 @@ class Trainer:
             batch_size=[cfg.curriculum.eval_episodes],
             seed=cfg.curriculum.eval_seed + k,
         )
-        # collector: workers get a copy of the actor; fresh env seeds per (stage, generation)
+        heldout_env = None
+        if cfg.curriculum.heldout_episodes:  # MovingAI-style instances on maps nobody else uses
+            heldout_env = make_env(
+                heldout_env_config(self.env_cfg),
+                batch_size=[cfg.curriculum.heldout_episodes],
+                seed=cfg.curriculum.heldout_seed + k,
+            )
+        if cfg.demos.enabled:  # DQfD: demonstrations first (protected), then pretraining
+            self._add_demonstrations(k)
+            if s.stage_updates < cfg.demos.pretrain_updates:
+                self._pretrain(cfg.demos.pretrain_updates - s.stage_updates)
+                if self.stop.requested:
+                    return "interrupted"
+                if self._evaluate(k, eval_env, heldout_env):  # imitation alone may suffice
+                    return "graduated"
+        # collector: workers get a copy of the actor; fresh env seeds per (stage, generation),
+        # none whose map pool would hold an evaluation map
         s.collector_generation += 1
-        seeds = worker_seeds(cfg.seed, k, s.collector_generation, cfg.collector.num_workers)
+        pool = self.env_cfg.map_pool_size
+        on_eval_map = partial(shares_map, evaluation_map_seeds(cfg.curriculum, pool), pool)
+        seeds = worker_seeds(
+            cfg.seed, k, s.collector_generation, cfg.collector.num_workers, on_eval_map
+        )
         self.collector = make_collector(cfg.collector, self.env_cfg, self.learner.actor, seeds)
         try:
             batches = iter(self.collector)
@@ -202,7 +232,7 @@ class Trainer:
                 with timeit("collect"):
                     batch = next(batches)
                 metrics = self.train_iteration(batch)
-                outcome = self._after_iteration(batch, metrics, eval_env, k)
+                outcome = self._after_iteration(batch, metrics, eval_env, k, heldout_env)
                 if outcome:
                     return outcome
                 if self.stop.requested:
@@ -210,6 +240,60 @@ class Trainer:
         finally:
             close_collector(self.collector)
             self.collector = None
+
+    def _add_demonstrations(self, k: int, chunk_agent_steps: int = 200_000) -> None:
+        """Plan ``demos.episodes`` stage instances, replay them in the env, store them first.
+
+        Made in chunks of at most ``chunk_agent_steps`` agent-steps (counted at max_steps):
+        observations take ~7 KB per agent-step in float32 before the compact encoding, so the
+        whole set is never in memory at once. Each chunk's env draws its own map pool.
+        """
+        d, a = self.cfg.demos, self.cfg.algo
+        per_episode = self.env_cfg.max_steps * self.env_cfg.num_agents
+        chunk = max(64, chunk_agent_steps // per_episode)
+        planner = resolve_planner(d.planner, self.env_cfg)
+        totals: dict[str, float] = {}
+        with timeit("demos"):
+            for i, start in enumerate(range(0, d.episodes, chunk)):
+                seed = d.seed + 1009 * k + 100_003 * i
+                count = min(chunk, d.episodes - start)
+                batch, stats = expert_rollouts(
+                    self.env_cfg, planner, count, seed, d.time_limit_s
+                )
+                self.rb.extend(per_agent_transitions(batch, a.n_step, a.gamma, expert=True))
+                for name, value in stats.items():
+                    if isinstance(value, int | float):
+                        totals[name] = totals.get(name, 0.0) + float(value)
+            protected = self.rb.writer.protect()
+        self.state.demo_transitions += protected
+        self.logger.event(
+            "demonstrations", self.state.agent_steps, stage=k, planner=planner,
+            protected=protected, episodes=int(totals.get("episodes", 0)),
+            unsolved=int(totals.get("unsolved", 0)),
+            planner_s=round(totals.get("planner_s", 0.0), 2),
+            env_s=round(totals.get("env_s", 0.0), 2),
+        )
+        log.info("stage %d: %d demonstration transitions from %s", k, protected, planner)
+
+    def _pretrain(self, updates: int) -> None:
+        """DQfD's pretraining phase: learning steps on the demonstrations alone."""
+        s, chunk = self.state, 100
+        done = 0
+        while done < updates:
+            steps = min(chunk, updates - done)
+            with timeit("pretrain"):
+                metrics = self.learner.learn(self.rb, self.beta, steps)
+            done += steps
+            s.updates += steps
+            s.stage_updates += steps
+            s.pretrain_updates += steps
+            self.logger.scalars(
+                {f"pretrain/{n.split('/', 1)[1]}": v for n, v in metrics.items()}
+                | {"pretrain/updates": float(s.pretrain_updates)},
+                step=s.agent_steps,
+            )
+            if self.stop.requested:
+                return
 
     def _budget_left(self) -> str | None:
         """``budget`` / ``total`` when the stage's / run's agent-step budget is spent."""
@@ -221,7 +305,12 @@ class Trainer:
         return None
 
     def _after_iteration(
-        self, batch: TensorDictBase, metrics: dict[str, float], eval_env: Any, k: int
+        self,
+        batch: TensorDictBase,
+        metrics: dict[str, float],
+        eval_env: Any,
+        k: int,
+        heldout_env: Any = None,
     ) -> str | None:
         cfg, s = self.cfg, self.state
         episodes = finished_episodes(batch)
@@ -242,21 +331,38 @@ class Trainer:
             >= cfg.curriculum.eval_interval_agent_steps
         ):
             s.last_eval_stage_agent_steps = s.stage_agent_steps
-            with timeit("eval"):
-                result = greedy_evaluation(
-                    self.policy, eval_env, cfg.curriculum.eval_seed + k, self.device
-                )
-            self.logger.scalars(
-                {f"eval/{n}": v for n, v in result.items()} | {"eval/stage": float(k)},
-                step=s.agent_steps,
-            )
-            log.info("eval stage %d at %d agent-steps: %s", k, s.agent_steps, result)
-            if result["success"] >= cfg.curriculum.threshold:
-                self._graduate(k, result["success"])
+            if self._evaluate(k, eval_env, heldout_env):
                 return "graduated"
         if self._checkpoint_due():
             self.save()
         return self._budget_left()
+
+    def _evaluate(self, k: int, eval_env: Any, heldout_env: Any = None) -> bool:
+        """Greedy evaluation of stage ``k`` (and the held-out one); True if it graduates."""
+        cfg, s = self.cfg, self.state
+        with timeit("eval"):
+            result = greedy_evaluation(
+                self.policy, eval_env, cfg.curriculum.eval_seed + k, self.device
+            )
+            heldout: dict[str, float] = {}
+            if heldout_env is not None:  # reported only; graduation uses the stage's own
+                heldout = greedy_evaluation(
+                    self.policy, heldout_env, cfg.curriculum.heldout_seed + k, self.device
+                )
+        self.logger.scalars(
+            {f"eval/{n}": v for n, v in result.items()}
+            | {f"eval/heldout_{n}": v for n, v in heldout.items()}
+            | {"eval/stage": float(k), "eval/updates": float(s.stage_updates)},
+            step=s.agent_steps,
+        )
+        log.info(
+            "eval stage %d at %d agent-steps: %s; held-out: %s",
+            k, s.agent_steps, result, heldout or "off",
+        )
+        if result["success"] >= cfg.curriculum.threshold:
+            self._graduate(k, result["success"], heldout.get("success"))
+            return True
+        return False
 
     def _log_train(self, metrics: dict[str, float], recent: float) -> None:
         s, episode = self.state, self.episodes.flush()
@@ -277,12 +383,13 @@ class Trainer:
             step=s.agent_steps,
         )
 
-    def _graduate(self, k: int, success: float) -> None:
+    def _graduate(self, k: int, success: float, heldout_success: float | None = None) -> None:
         s = self.state
         record = {
             "stage": k,
             "name": self.cfg.curriculum.stages[k].name,
             "success": success,
+            "heldout_success": heldout_success,  # None when the held-out evaluation is off
             "agent_steps": s.agent_steps,
             "stage_agent_steps": s.stage_agent_steps,
             "updates": s.updates,

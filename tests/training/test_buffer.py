@@ -6,35 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from panama.training.buffer import (
-    BufferConfig,
-    make_replay_buffer,
-    per_agent_transitions,
-    update_priorities,
-)
-
-
-def test_per_agent_flatten_broadcasts_episode_termination(make_batch):
-    batch = make_batch(b=3, t=4, n=2)
-    items = per_agent_transitions(batch)
-    assert items.shape == (3 * 4 * 2,)
-    assert items.get(("agents", "observation", "spatial")).shape == (24, 4, 15, 15)
-    term = batch.get(("next", "terminated"))  # (3, 4, 1)
-    trunc = batch.get(("next", "truncated"))
-    expect_term = term.unsqueeze(2).expand(3, 4, 2, 1).reshape(24, 1)
-    expect_trunc = trunc.unsqueeze(2).expand(3, 4, 2, 1).reshape(24, 1)
-    assert torch.equal(items.get(("next", "agents", "terminated")), expect_term)
-    assert torch.equal(items.get(("next", "agents", "truncated")), expect_trunc)
-    assert torch.equal(items.get(("next", "agents", "done")), expect_term | expect_trunc)
-    # agent j of env-step (b, t) is item (b*T + t)*N + j, with its own action and reward
-    assert (
-        items.get(("agents", "action"))[(1 * 4 + 2) * 2 + 1]
-        == batch.get(("agents", "action"))[1, 2, 1]
-    )
-    assert torch.equal(
-        items.get(("next", "agents", "reward"))[5], batch.get(("next", "agents", "reward"))[0, 2, 1]
-    )
-    assert set(items.keys()) == {"agents", "next"}  # only what the loss needs
+from panama.training.buffer import BufferConfig, make_replay_buffer, update_priorities
+from panama.training.transitions import per_agent_transitions
 
 
 def _filled(n: int, alpha: float = 0.6, beta: float = 0.4, eps: float = 1e-6, make_batch=None):
@@ -44,19 +17,42 @@ def _filled(n: int, alpha: float = 0.6, beta: float = 0.4, eps: float = 1e-6, ma
     return rb, sched
 
 
-def test_update_priorities_takes_sqrt_of_squared_td_error(make_batch):
-    alpha, eps = 0.6, 1e-6
+def test_update_priorities_sets_abs_td_plus_expert_bonus(make_batch):
+    alpha, eps, bonus = 0.6, 1e-6, 1.0
     rb, _ = _filled(8, alpha=alpha, eps=eps, make_batch=make_batch)
     sample = rb.sample()
     delta = torch.linspace(0.1, 3.0, 8)
+    expert = torch.tensor([True, False] * 4).unsqueeze(-1)
+    sample.set(("agents", "expert"), expert)
     index = sample.get("index")
-    sample.set("td_error", (delta**2).unsqueeze(-1))  # what DQNLoss writes: squared
-    update_priorities(rb, sample)
+    update_priorities(rb, sample, delta, expert_bonus=bonus)
     tree = torch.as_tensor([rb.sampler._sum_tree[int(i)] for i in index])
-    # the last write of each index wins (sampling is with replacement)
-    last = {int(i): float(d) for i, d in zip(index, delta, strict=True)}
+    # DQfD: p = (|delta| + eps + eps_d * expert) ** alpha; the last write of each index wins
+    last = {int(i): float(d) + bonus * float(e) for i, d, e in zip(index, delta, expert, strict=True)}
     expected = torch.tensor([(last[int(i)] + eps) ** alpha for i in index])
     torch.testing.assert_close(tree, expected, rtol=1e-5, atol=1e-6)
+
+
+def test_protected_demonstrations_are_never_overwritten(make_batch):
+    cfg = BufferConfig(capacity=20)
+    rb, _ = make_replay_buffer(cfg, batch_size=4)
+    demos = per_agent_transitions(make_batch(b=1, t=3, n=2, seed=5), expert=True)  # 6 items
+    rb.extend(demos)
+    assert rb.writer.protect() == 6
+    for seed in range(6):  # 6 x 8 = 48 agent items cycle through the 14 free slots
+        rb.extend(per_agent_transitions(make_batch(b=1, t=4, n=2, seed=seed)))
+    assert len(rb) == 20
+    stored = rb.storage[torch.arange(20)]
+    assert stored.get(("agents", "expert"))[:6].all()
+    assert not stored.get(("agents", "expert"))[6:].any()
+    # the last agent batch wrapped around behind the demonstrations: 6 + (40 % 14 ...) slots
+    last = per_agent_transitions(make_batch(b=1, t=4, n=2, seed=5))
+    written = 6 + (torch.arange(40, 48) % 14)
+    torch.testing.assert_close(
+        stored.get(("agents", "action"))[written].long(), last.get(("agents", "action"))
+    )
+    rb.empty()
+    assert rb.writer.protected == 0
 
 
 def test_importance_weights_and_sampling_match_direct_computation(make_batch):

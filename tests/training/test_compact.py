@@ -7,13 +7,9 @@ import dataclasses
 import pytest
 import torch
 
-from panama.training.buffer import (
-    BufferConfig,
-    bytes_per_transition,
-    make_replay_buffer,
-    per_agent_transitions,
-)
+from panama.training.buffer import BufferConfig, bytes_per_transition, make_replay_buffer
 from panama.training.compact import CompactObservations, pack_bits, unpack_bits
+from panama.training.transitions import per_agent_transitions
 
 OBS = ("agents", "observation")
 

@@ -15,12 +15,13 @@ import panama.train  # noqa: F401  (registers the train_schema structured config
 from panama.env import EnvConfig, make_env
 from panama.models import build_qnet, make_exploration, make_qvalue_policy
 from panama.training import CONFIG_GROUPS, TrainConfig
-from panama.training.buffer import make_replay_buffer, per_agent_transitions
+from panama.training.buffer import make_replay_buffer
 from panama.training.checkpoint import observation_shape
 from panama.training.collector import close_collector, make_collector
 from panama.training.curriculum import stage_env_config
-from panama.training.loss import make_loss, make_optimizer, make_target_updater
+from panama.training.loss import QLoss, make_optimizer
 from panama.training.run_logger import RunLogger
+from panama.training.transitions import per_agent_transitions
 
 CONF = files("panama.conf")
 GROUPS = [*CONFIG_GROUPS, "experiment"]
@@ -75,14 +76,14 @@ def _build(group: str, cfg: TrainConfig, tmp_path: Path) -> None:
         out = policy(_reset_td())
         assert out.get(("agents", "action")).shape == (2, 2)
     elif group in ("algo", "optim"):
-        loss = make_loss(policy, cfg.algo)
-        make_target_updater(loss, cfg.algo)
-        make_optimizer(loss.parameters(), cfg.optim)
+        loss = QLoss(policy.module[0].module, cfg.algo)
+        make_optimizer(loss.qnet.parameters(), cfg.optim, cfg.algo.batch_size)
+        loss.soft_update()
     elif group == "buffer":
         small = dataclasses.replace(cfg.buffer, capacity=64, scratch_dir=str(tmp_path / "rb"))
         rb, beta = make_replay_buffer(small, cfg.algo.batch_size, obs)
         rollout = make_env(TINY_ENV, batch_size=[2]).rollout(4)
-        rb.extend(per_agent_transitions(rollout))
+        rb.extend(per_agent_transitions(rollout, cfg.algo.n_step, cfg.algo.gamma))
         assert rb.sample().get(("agents", "observation", "spatial")).dtype == torch.float32
         beta.step()
     elif group == "collector":

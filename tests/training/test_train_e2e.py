@@ -58,6 +58,7 @@ def test_smoke_run_writes_outputs(smoke_run: Path):
         ".hydra/config.yaml",
         "csv/scalars/train/loss.csv",
         "csv/scalars/eval/success.csv",
+        "csv/scalars/eval/heldout_success.csv",
         "csv/scalars/episode/success.csv",
         "csv/scalars/time/learn.csv",
     ):
@@ -86,9 +87,11 @@ def test_resume_restores_identical_counters_and_parameters(smoke_run: Path, tmp_
         "stage_updates",
         "collector_generation",
         "update_carry",
+        "demo_transitions",
+        "pretrain_updates",
     ):
         assert now["state"][key] == saved["state"][key], key
-    for part in ("model", "loss", "actor"):
+    for part in ("model", "target", "actor"):
         for name, value in saved[part].items():
             assert torch.equal(now[part][name], value), (part, name)
     assert now["optimizer"]["state"].keys() == saved["optimizer"]["state"].keys()

@@ -1,0 +1,2 @@
+# No demonstrations: pure reinforcement learning (the design's configuration).
+enabled: false
