@@ -253,6 +253,8 @@ class Trainer:
         chunk = max(64, chunk_agent_steps // per_episode)
         planner = resolve_planner(d.planner, self.env_cfg)
         totals: dict[str, float] = {}
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)  # the env's small copies stall with 2 threads on a busy box
         with timeit("demos"):
             for i, start in enumerate(range(0, d.episodes, chunk)):
                 seed = d.seed + 1009 * k + 100_003 * i
@@ -265,6 +267,7 @@ class Trainer:
                     if isinstance(value, int | float):
                         totals[name] = totals.get(name, 0.0) + float(value)
             protected = self.rb.writer.protect()
+        torch.set_num_threads(threads)
         self.state.demo_transitions += protected
         self.logger.event(
             "demonstrations", self.state.agent_steps, stage=k, planner=planner,
