@@ -67,8 +67,9 @@ class DemoConfig:
         planner: a planner registry name, or ``auto``: ``pibt_swap`` with the network off
             (solves every swapped-pair stage in about a millisecond), ``lacam_net`` with it on
             (the network-aware planner that solves reliably; see ``AUTO_PLANNER``).
-        episodes: solved expert episodes per stage; 256 gives ~10^4 (stage 0) to ~3x10^5
-            (warehouse, N=8) agent-steps, a small share of a stage's replay, as in DQfD.
+        episodes: solved expert episodes per stage; 1024 gives ~5x10^4 (stage 0) to ~10^6
+            (warehouse, N=8) agent-steps. With 256, stage 0 plateaued at 0.5-0.8 greedy success
+            once the agent's own data outnumbered the demonstrations 50:1 (docs/training.md).
         time_limit_s: per-instance limit of anytime planners (LaCAM* refines until then); the
             one-shot PIBT variants finish far sooner.
         seed: seed of the demonstration envs and planners (stage k adds its own offset, so the
@@ -79,20 +80,19 @@ class DemoConfig:
         priority_bonus: eps_d added to demonstration priorities so they keep being replayed
             once their TD error is small (DQfD's demonstration bonus, same order as |delta|).
         pretrain_updates: learning steps on demonstrations alone before epsilon-greedy
-            collection starts, per stage: a short warm start (minutes on CPU; DQfD's Atari
-            runs pretrain far longer), so the first collected episodes already follow the
-            planner's moves more often than random ones.
+            collection starts, per stage; after 3000 (batch 256) the greedy policy solved 0.87
+            of the stage-0 evaluation by imitation alone.
     """
 
     enabled: bool = True
     planner: str = AUTO
-    episodes: int = 256
+    episodes: int = 1024
     time_limit_s: float = 1.0
     seed: int = 7
     margin: float = 0.8
     margin_weight: float = 1.0
     priority_bonus: float = 1.0
-    pretrain_updates: int = 2000
+    pretrain_updates: int = 3000
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
