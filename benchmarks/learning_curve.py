@@ -67,7 +67,9 @@ def summarize(run: Path) -> list[dict]:
     starts = {e["stage"]: e for e in events if e["event"] == "stage_start"}
     grads = {e["stage"]: e for e in events if e["event"] == "graduated"}
     evals = read_scalar(run, "eval/success")
+    heldout = read_scalar(run, "eval/heldout_success")
     stages = read_scalar(run, "eval/stage")
+    updates = read_scalar(run, "train/updates")
     walls = read_scalar(run, "train/wall_s")  # (agent_steps, wall seconds) while training
     end = {"agent_steps": 0, "wall_s": 0.0}
     if walls:
@@ -77,8 +79,11 @@ def summarize(run: Path) -> list[dict]:
     rows = []
     for k, start in sorted(starts.items()):
         mine = [v for (s, v), (_, st) in zip(evals, stages, strict=False) if int(st) == k]
+        held = [v for (s, v), (_, st) in zip(heldout, stages, strict=False) if int(st) == k]
         g = grads.get(k)
         stop = g or end
+        last_updates = g["updates"] if g else (updates[-1][1] if updates else 0.0)
+        before = grads[k - 1]["updates"] if k - 1 in grads else 0  # learning steps are cumulative
         rows.append(
             {
                 "stage": k,
@@ -86,8 +91,11 @@ def summarize(run: Path) -> list[dict]:
                 "graduated": g is not None,
                 "agent_steps": stop["agent_steps"] - start["agent_steps"],
                 "minutes": (stop["wall_s"] - start["wall_s"]) / 60.0,
+                "updates": int(last_updates - before),
                 "best": max(mine, default=float("nan")),
                 "last": mine[-1] if mine else float("nan"),
+                "heldout_best": max(held, default=float("nan")),
+                "heldout_at_graduation": held[-1] if (g and held) else float("nan"),
                 "evals": len(mine),
             }
         )
@@ -113,13 +121,29 @@ def plot(run: Path, out: Path, threshold: float = 0.9, title: str = "") -> None:
         )
     for k in sorted({int(st) for _, st in stages}):
         pts = [(s, v) for (s, v), (_, st) in zip(evals, stages, strict=False) if int(st) == k]
-        ax.plot(
+        line = ax.plot(
             [s / 1e6 for s, _ in pts],
             [v for _, v in pts],
             marker="o",
             ms=3,
-            label=f"stage {k}: greedy, held-out episodes",
+            label=f"stage {k}: greedy, stage evaluation",
         )
+        held = [
+            (s, v)
+            for (s, v), (_, st) in zip(read_scalar(run, "eval/heldout_success"), stages, strict=False)
+            if int(st) == k
+        ]
+        if held:
+            ax.plot(
+                [s / 1e6 for s, _ in held],
+                [v for _, v in held],
+                ls="--",
+                marker="x",
+                ms=3,
+                color=line[0].get_color(),
+                alpha=0.7,
+                label=f"stage {k}: greedy, held-out MovingAI-style",
+            )
     for e in read_events(run):
         if e["event"] == "graduated":
             ax.axvline(e["agent_steps"] / 1e6, color="green", ls=":", lw=1)
@@ -155,13 +179,17 @@ def main() -> None:
     args = ap.parse_args()
     if args.minutes > 0:
         train_for(args.minutes, args.run_dir, args.overrides)
-    print("| stage | name | graduated | agent-steps | minutes | evals | best greedy | last |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(
+        "| stage | name | graduated | agent-steps | learning steps | minutes | evals "
+        "| best greedy (stage eval) | last | best greedy (held-out) | held-out at graduation |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in summarize(args.run_dir):
         print(
             f"| {r['stage']} | {r['name']} | {'yes' if r['graduated'] else 'no'} | "
-            f"{r['agent_steps']:,} | {r['minutes']:.1f} | {r['evals']} | {r['best']:.2f} | "
-            f"{r['last']:.2f} |"
+            f"{r['agent_steps']:,} | {r['updates']:,} | {r['minutes']:.1f} | {r['evals']} | "
+            f"{r['best']:.2f} | {r['last']:.2f} | {r['heldout_best']:.2f} | "
+            f"{r['heldout_at_graduation']:.2f} |"
         )
     plot(args.run_dir, args.out, title=args.title)
 

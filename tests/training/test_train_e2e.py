@@ -66,9 +66,16 @@ def test_smoke_run_writes_outputs(smoke_run: Path):
     assert not list(smoke_run.glob("*.tmp"))  # atomic writes leave no temp file
     state = load_checkpoint(smoke_run)["state"]
     assert state["agent_steps"] >= 1024 and state["updates"] > 0 and state["episodes"] > 0
-    events = [json.loads(line)["event"] for line in (smoke_run / "events.jsonl").open()]
+    records = [json.loads(line) for line in (smoke_run / "events.jsonl").open()]
+    events = [r["event"] for r in records]
     assert events[0] == "stage_start" and events[-1] == "run_end"
     assert "seed: 0" in (smoke_run / "config.yaml").read_text()
+    # DQfD: 8 solved expert episodes stored first and protected, 16 pretraining steps
+    demos = next(r for r in records if r["event"] == "demonstrations")
+    assert demos["episodes"] == 8 and demos["unsolved"] == 0 and demos["protected"] > 0
+    assert state["demo_transitions"] == demos["protected"]
+    assert state["pretrain_updates"] == 16
+    assert (smoke_run / "csv/scalars/pretrain/margin.csv").is_file()
 
 
 def test_resume_restores_identical_counters_and_parameters(smoke_run: Path, tmp_path: Path):
