@@ -212,7 +212,7 @@ class QLoss(nn.Module):
 
         Returns:
             the scalar loss to minimise, |delta| (M,) float32 for the priorities, and the
-            parts (``td``, ``margin``, ``q``) as floats for logging.
+            parts (``td``, ``margin``, ``q``, ``expert_share``) as floats for logging.
         """
         action = sample.get(K.ACTION).reshape(-1)  # (M,) int64
         with self._autocast():
@@ -231,14 +231,21 @@ class QLoss(nn.Module):
         weights = sample.get("priority_weight", None)
         weights = torch.ones_like(chosen) if weights is None else weights.reshape(-1).float()
         td_loss = _weighted_mean(self.elementwise(chosen, y), weights)
-        total, margin_value = td_loss, 0.0
+        total, margin_value, share = td_loss, 0.0, 0.0
         expert = sample.get(EXPERT, None)
+        if expert is not None:
+            share = float(expert.float().mean())
         if self.margin_weight > 0 and expert is not None and bool(expert.any()):
             w_e = weights * expert.reshape(-1).float()
             j_e = _weighted_mean(large_margin_loss(q, action, self.margin), w_e)
             total = total + self.margin_weight * j_e
             margin_value = float(j_e.detach())
-        parts = {"td": float(td_loss.detach()), "margin": margin_value, "q": float(chosen.detach().mean())}
+        parts = {
+            "td": float(td_loss.detach()),
+            "margin": margin_value,
+            "q": float(chosen.detach().mean()),
+            "expert_share": share,  # demonstrations in this batch
+        }
         return total, (chosen.detach() - y).abs(), parts
 
     @torch.no_grad()
