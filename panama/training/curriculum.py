@@ -182,8 +182,17 @@ def greedy_evaluation(
                 break
             td = step_mdp(td)
     assert final is not None
+    return episode_means(final)
+
+
+def episode_means(episodes: TensorDictBase) -> dict[str, float]:
+    """Mean of every top-level episode metric over the rows, in float64.
+
+    float64 matters at the threshold: 90 successes of 100 average to 0.8999999762 in float32,
+    which would fail ``success >= 0.9``.
+    """
     return {
-        k: float(v.to(torch.float32).mean())
-        for k, v in final.items(True, True)
+        k: float(v.to(torch.float64).mean())
+        for k, v in episodes.items(True, True)
         if isinstance(k, str)
     }

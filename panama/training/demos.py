@@ -13,6 +13,16 @@ bool for the steps that exist. Steps past an episode's terminal step are zeros (
 False), like TorchRL's ``split_trajectories`` padding; ``transitions.per_agent_transitions``
 reads the mask.
 
+Recovery demonstrations (``start_policy``): a Q-network pretrained on these demonstrations
+reaches states the planner never visits, typically static deadlocks (two agents pushing
+head-on into each other, an agent pushing into one parked on its goal), and ordinary
+demonstrations never show a way out (DAgger's covariate shift). So each row may first play the
+policy greedily from its reset for a random number of steps, or until no agent has moved for
+``DEADLOCK_STEPS`` steps; the planner then plans from the configuration reached and the replay
+starts there through ``PanamaEnv.set_state`` (a new episode: t = 0, first-arrival flags
+cleared). Only the expert part is returned; a row the policy solves first becomes an ordinary
+demonstration from its reset.
+
 The planners live in ``panama.evaluation`` (the layer above training); they are imported
 lazily, only when demonstrations are made or a planner name is checked.
 
@@ -37,9 +47,11 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.envs.utils import step_mdp
+from tensordict.nn import TensorDictModuleBase
+from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
 from panama.env import EnvConfig, PanamaEnv, keys, make_env
+from panama.env.types import EnvState
 from panama.maps import ACTION_DELTAS
 
 MASK = "mask"  # (E, T) bool: the step exists (False on padding)
@@ -49,6 +61,8 @@ AUTO = "auto"
 # warehouse N=8 instances unsolved (it livelocks to max_steps), the hardest ones, and dropping
 # them would bias the demonstrations towards easy episodes.
 AUTO_PLANNER = {False: "pibt_swap", True: "lacam_net"}
+# A row whose agents all stood still this many consecutive steps is deadlocked: take its state.
+DEADLOCK_STEPS = 3
 # Give up after this many env batches per batch that would suffice if every row were solved.
 _MAX_BATCH_FACTOR = 4
 # (drow + 1) * 3 + (dcol + 1) -> action, -1 for moves that are not one of the five actions
@@ -147,6 +161,55 @@ def path_actions(paths: np.ndarray) -> np.ndarray:
 
 
 @dataclass
+class _Starts:
+    """Where the episodes of one env batch start: their resets, or where a policy left them.
+
+    Attributes:
+        cell: (B, N) int64 flat start cells.
+        goal: (B, N) int64 flat goal cells.
+        tiebreak: (B, N) int64 the episodes' own tie-break permutations (kept on replay, so
+            the env resolves conflicts as it did while the policy played).
+        map_id: (B,) int64 pool map of each row.
+        recovery: (B,) bool the row starts where the policy left it (else at its reset).
+        deadlock: (B,) bool ... because no agent had moved for ``DEADLOCK_STEPS`` steps.
+    """
+
+    cell: np.ndarray
+    goal: np.ndarray
+    tiebreak: np.ndarray
+    map_id: np.ndarray
+    recovery: np.ndarray
+    deadlock: np.ndarray
+
+    @classmethod
+    def of(cls, state: EnvState) -> _Starts:
+        """The env's current configuration (copied: the env replaces its tensors later)."""
+        b = state.cell.shape[0]
+        return cls(
+            cell=state.cell.cpu().numpy().copy(),
+            goal=state.goal.cpu().numpy().copy(),
+            tiebreak=state.tiebreak.cpu().numpy().copy(),
+            map_id=state.map_id.cpu().numpy().copy(),
+            recovery=np.zeros(b, dtype=bool),
+            deadlock=np.zeros(b, dtype=bool),
+        )
+
+    def install(self, env: PanamaEnv) -> TensorDictBase:
+        """Start every row's episode here (one ``set_state`` per pool map); the reset td."""
+        w = env.width
+        starts = np.stack(np.divmod(self.cell, w), -1)  # (B, N, 2) int64
+        goals = np.stack(np.divmod(self.goal, w), -1)  # (B, N, 2) int64
+        td = None
+        for m in np.unique(self.map_id).tolist():
+            rows = np.flatnonzero(self.map_id == m)
+            td = env.set_state(
+                starts[rows], goals[rows], self.tiebreak[rows], rows.tolist(), map_index=m
+            )
+        assert td is not None
+        return td  # set_state's output covers every row, whatever rows it set
+
+
+@dataclass
 class _Batch:
     """The plans of one env reset of B rows, padded to the batch's longest episode T.
 
@@ -169,16 +232,22 @@ class _Batch:
 
 
 def _plan_batch(
-    env: PanamaEnv, planner: str, need: int, seeds: np.random.Generator, time_limit_s: float
+    env: PanamaEnv,
+    planner: str,
+    need: int,
+    seeds: np.random.Generator,
+    time_limit_s: float,
+    start: _Starts,
 ) -> _Batch:
-    """Plan the env's current episodes, row by row, until ``need`` are solved."""
+    """Plan the episodes starting at ``start`` on the env's maps, row by row, until ``need``
+    are solved."""
     from panama.evaluation.baselines import get_planner
 
-    plan_fn, s, w = get_planner(planner), env.state, env.width
-    goal = s.goal.cpu().numpy()  # (B, N) int64 flat
-    starts = np.stack(np.divmod(s.cell.cpu().numpy(), w), -1)  # (B, N, 2) int64
+    plan_fn, w = get_planner(planner), env.width
+    goal = start.goal  # (B, N) int64 flat
+    starts = np.stack(np.divmod(start.cell, w), -1)  # (B, N, 2) int64
     goals = np.stack(np.divmod(goal, w), -1)  # (B, N, 2) int64
-    map_ids = s.map_id.cpu().numpy()  # (B,)
+    map_ids = start.map_id  # (B,)
     pool = env.pool
     sinr = None if env.links is None else env.links.exposed.cpu().numpy()  # (P, H, W) float32
     plans: dict[int, np.ndarray] = {}
@@ -209,6 +278,71 @@ def _plan_batch(
         pos[r, : len(paths)] = paths
         pos[r, len(paths) :] = paths[-1]  # finished agents stay
     return _Batch(pos, goal, length, unsolved)
+
+
+def _greedy_action(policy: TensorDictModuleBase, td: TensorDictBase) -> torch.Tensor:
+    """(B, N) int64 the policy's action, computed on the policy's device (a learner's policy may
+    sit on a GPU while the demonstration env runs on the CPU)."""
+    param = next(iter(policy.parameters()), None)
+    if param is None or param.device == td.device:
+        return policy(td).get(keys.ACTION)
+    return policy(td.to(param.device)).get(keys.ACTION).to(td.device)
+
+
+def _policy_starts(
+    env: PanamaEnv, td: TensorDictBase, policy: TensorDictModuleBase, steps: np.ndarray
+) -> _Starts:
+    """Play ``policy`` greedily from the reset ``td``; where each row then starts its demo.
+
+    Row r takes the configuration after ``steps[r]`` steps, or earlier, as soon as none of its
+    agents has moved for ``DEADLOCK_STEPS`` consecutive steps (a deadlock the policy would
+    never leave). A row whose agents all stand on their goals by then keeps its reset
+    configuration: an ordinary demonstration rather than an already solved one.
+    """
+    start = _Starts.of(env.state)
+    b = len(steps)
+    taken = np.zeros(b, dtype=bool)  # (B,) the row's start is decided
+    still = np.zeros(b, dtype=np.int64)  # (B,) consecutive steps no agent of the row moved
+    cell = start.cell.copy()  # (B, N) int64 flat, before the step
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        for t in range(1, int(steps.max()) + 1):
+            td.set(keys.ACTION, _greedy_action(policy, td))
+            td = env.step(td)
+            new = env.state.cell.cpu().numpy()  # (B, N) int64 flat
+            still = np.where((new != cell).any(1), 0, still + 1)
+            solved = env.state.on_goal.all(-1).cpu().numpy()  # (B,) bool
+            stuck = ~taken & ~solved & (still >= DEADLOCK_STEPS)
+            take = ~taken & ~solved & (stuck | (t == steps))
+            start.cell[take] = new[take]
+            start.recovery |= take
+            start.deadlock |= stuck
+            taken |= take | solved
+            if taken.all():
+                break
+            cell = new
+            td = step_mdp(
+                td,
+                keep_other=True,
+                exclude_action=True,
+                reward_keys=env.reward_keys,
+                done_keys=env.done_keys,
+                action_keys=env.action_keys,
+            )
+    return start
+
+
+def _start_range(start_steps: tuple[int, int] | None, max_steps: int) -> tuple[int, int]:
+    """The checked ``start_steps`` (default: the first half of an episode)."""
+    if start_steps is None:
+        return 1, max(1, max_steps // 2)
+    ok = isinstance(start_steps, tuple | list) and len(start_steps) == 2
+    ok = ok and all(isinstance(v, int) and not isinstance(v, bool) for v in start_steps)
+    if not ok or not 1 <= start_steps[0] <= start_steps[1] <= max_steps:
+        raise ValueError(
+            f"start_steps must be two ints lo, hi with 1 <= lo <= hi <= max_steps "
+            f"({max_steps}), got {start_steps!r}"
+        )
+    return int(start_steps[0]), int(start_steps[1])
 
 
 def _check_step(env: PanamaEnv, plan: _Batch, t: int, first: int) -> None:
@@ -290,6 +424,8 @@ def expert_rollouts(
     time_limit_s: float = 1.0,
     batch: int = 64,
     progress: bool = False,
+    start_policy: TensorDictModuleBase | None = None,
+    start_steps: tuple[int, int] | None = None,
 ) -> tuple[TensorDict, dict[str, float | str]]:
     """Plan episodes of ``env_cfg``'s training distribution and replay them in PanamaEnv.
 
@@ -306,24 +442,38 @@ def expert_rollouts(
         time_limit_s: per-instance limit of anytime planners.
         batch: env rows reset, planned and stepped together.
         progress: show a tqdm bar over solved episodes.
+        start_policy: recovery demonstrations: a greedy policy (reads the env's TensorDict,
+            writes ``("agents", "action")``, e.g. ``load_policy(...)[0]``) that each row plays
+            from its reset before the planner takes over (see ``_policy_starts``). None: every
+            demonstration starts at a reset, exactly as without this option.
+        start_steps: inclusive range the per-row number of policy steps is drawn from (seeded);
+            default ``(1, max(1, max_steps // 2))``. Checked, but unused without
+            ``start_policy``.
 
     Returns:
         ``(demos, stats)``. ``demos`` is ``[E, T]`` (E = ``episodes`` unless the bounded number
         of tries ran out first, T = the longest episode) in the env's rollout layout plus
         ``"mask"`` (E, T) bool; ``stats`` has ``planner``, ``episodes``, ``transitions``
-        (valid steps x N), ``unsolved`` (planned rows dropped), ``planner_s``, ``env_s`` and
-        ``mean_makespan``.
+        (valid steps x N), ``unsolved`` (planned rows dropped), ``planner_s``, ``env_s``,
+        ``mean_makespan``, ``recovery_starts`` (returned episodes that start where
+        ``start_policy`` left them) and ``deadlock_starts`` (those of them that start in a
+        detected deadlock); with ``start_policy`` also ``policy_s`` (the policy's play, a part
+        of ``env_s``).
 
     Raises:
+        ValueError: bad ``episodes``, ``batch`` or ``start_steps``.
         RuntimeError: the planner solved none of the instances, or the env diverged from a plan.
     """
     if episodes < 1 or batch < 1:
         raise ValueError(f"episodes and batch must be >= 1, got {episodes} and {batch}")
+    lo, hi = _start_range(start_steps, env_cfg.max_steps)
     t0 = time.perf_counter()
     env = make_env(env_cfg, batch_size=[min(batch, episodes)], seed=seed)
-    env_s, planner_s = time.perf_counter() - t0, 0.0
+    env_s, planner_s, policy_s = time.perf_counter() - t0, 0.0, 0.0
     seeds = np.random.default_rng([seed, 1])  # one planner seed per planned instance
+    play = np.random.default_rng([seed, 2])  # the policy's steps per row (recovery only)
     plans: list[_Batch] = []
+    starts: list[_Starts] = []
     solved = 0
     bar = None
     if progress:
@@ -334,9 +484,16 @@ def expert_rollouts(
         if solved == episodes:
             break
         t0 = time.perf_counter()
-        env.reset()
+        td = env.reset()
+        if start_policy is None:
+            starts.append(_Starts.of(env.state))
+        else:
+            t1 = time.perf_counter()
+            steps = play.integers(lo, hi + 1, size=env.batch_size[0])  # (B,) int64
+            starts.append(_policy_starts(env, td, start_policy, steps))
+            policy_s += time.perf_counter() - t1
         t1 = time.perf_counter()
-        plans.append(_plan_batch(env, planner, episodes - solved, seeds, time_limit_s))
+        plans.append(_plan_batch(env, planner, episodes - solved, seeds, time_limit_s, starts[-1]))
         planner_s += time.perf_counter() - t1
         env_s += t1 - t0
         solved += len(plans[-1].kept)
@@ -353,17 +510,22 @@ def expert_rollouts(
         )
     length = np.concatenate([p.length[p.kept] for p in plans])  # (E,)
     t0 = time.perf_counter()
-    env.set_seed(seed)  # the same pool and episode stream again
+    if start_policy is None:
+        env.set_seed(seed)  # the same pool and episode stream again
     out, first = None, 0
     with torch.no_grad():
-        for plan in plans:
-            td = env.reset()
+        for plan, start in zip(plans, starts, strict=True):
+            # a policy's state is no reset: install it (the first _check_step verifies it)
+            td = env.reset() if start_policy is None else start.install(env)
             if len(plan.kept):
                 out = _replay(env, td, plan, out, first, (solved, int(length.max())))
                 first += len(plan.kept)
     assert out is not None
     out.set(MASK, torch.arange(out.shape[1]) < torch.from_numpy(length)[:, None])
     env_s += time.perf_counter() - t0
+    kept = [(p.kept, s) for p, s in zip(plans, starts, strict=True)]
+    recovery = np.concatenate([s.recovery[k] for k, s in kept])  # (E,) bool
+    deadlock = np.concatenate([s.deadlock[k] for k, s in kept])  # (E,) bool
     stats: dict[str, float | str] = {
         "planner": planner,
         "episodes": solved,
@@ -372,12 +534,17 @@ def expert_rollouts(
         "planner_s": planner_s,
         "env_s": env_s,
         "mean_makespan": float(length.mean()),
+        "recovery_starts": int(recovery.sum()),
+        "deadlock_starts": int(deadlock.sum()),
     }
+    if start_policy is not None:
+        stats["policy_s"] = policy_s
     return out, stats
 
 
 __all__ = [
     "AUTO_PLANNER",
+    "DEADLOCK_STEPS",
     "MASK",
     "DemoConfig",
     "expert_rollouts",

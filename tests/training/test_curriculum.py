@@ -7,6 +7,7 @@ from functools import partial
 from pathlib import Path
 
 import pytest
+import torch
 from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
 
@@ -136,3 +137,17 @@ def test_after_iteration_reports_heldout_next_to_the_stage_evaluation(
         assert record["heldout_success"] == (0.25 if heldout else None)
     finally:
         tr.logger.close()
+
+
+def test_episode_means_graduate_exactly_at_the_threshold():
+    """90 of 100 successes is 0.9, not float32's 0.8999999762 (which failed success >= 0.9)."""
+    from tensordict import TensorDict
+
+    from panama.training.curriculum import episode_means
+
+    success = torch.zeros(100, 1, dtype=torch.float32)
+    success[:90] = 1.0
+    length = torch.full((100, 1), 7.0)
+    means = episode_means(TensorDict(success=success, length=length, batch_size=[100]))
+    assert means["success"] >= 0.9 and means["success"] == pytest.approx(0.9, abs=1e-15)
+    assert means["length"] == 7.0

@@ -6,12 +6,16 @@ import numpy as np
 import pytest
 import torch
 from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
+from torch import nn
 from torchrl.envs.utils import step_mdp
 
 from panama.env import EnvConfig, keys, make_env
 from panama.evaluation.baselines import PlanResult, get_planner, register_planner
+from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_policy
 from panama.training.demos import (
     MASK,
+    DEADLOCK_STEPS,
     DemoConfig,
     expert_rollouts,
     path_actions,
@@ -280,3 +284,156 @@ def test_demo_config_errors_name_the_field(field: str, value):
     DemoConfig()  # the defaults are valid
     with pytest.raises(ValueError, match=f"demos.{field}"):
         DemoConfig(**{field: value})
+
+
+# ---------------------------------------------------------------- recovery demonstrations
+# agents 0 and 1 walk towards each other along row 0 (a policy that never side-steps): after
+# two steps they stand at (0, 2) and (0, 3) and push head-on into each other for good
+HEAD_ON = EnvConfig(
+    map="empty-8-8",
+    num_agents=2,
+    max_steps=20,
+    map_pool_size=1,
+    starts=[[0, 0], [0, 5]],
+    goals=[[0, 5], [0, 0]],
+)
+
+
+class FixedActions(nn.Module):
+    """The same action for every row, whatever it observes; counts its calls."""
+
+    def __init__(self, actions: list[int]) -> None:
+        super().__init__()
+        self.register_buffer("actions", torch.tensor(actions))  # (N,) int64
+        self.calls = 0
+
+    def forward(self, vector: torch.Tensor) -> torch.Tensor:  # (B, N, D) -> (B, N) int64
+        self.calls += 1
+        return self.actions.expand(vector.shape[:-1]).clone()
+
+
+def _scripted(actions: list[int]) -> TensorDictModule:
+    return TensorDictModule(FixedActions(actions), in_keys=[keys.VECTOR], out_keys=[keys.ACTION])
+
+
+def _replay_from(cfg: EnvConfig, seed: int, starts: np.ndarray, plan: np.ndarray) -> TensorDict:
+    """[T] the plan stepped by hand from ``set_state(starts)`` with row 0's reset tie-break."""
+    env = make_env(cfg, batch_size=[1], seed=seed)
+    env.reset()
+    tiebreak = env.state.tiebreak[0].numpy()
+    td = env.set_state(starts, np.asarray(cfg.goals), tiebreak=tiebreak)
+    act = torch.from_numpy(path_actions(plan[None]))  # (1, T, N)
+    frames = []
+    for t in range(act.shape[1]):
+        td.set(keys.ACTION, act[:, t])
+        td = env.step(td)
+        assert np.array_equal(env.state.cell.numpy()[0], plan[t + 1, :, 0] * 8 + plan[t + 1, :, 1])
+        frames.append(td.clone())
+        td = step_mdp(td, keep_other=True, exclude_action=True)
+    return torch.stack(frames, 1)[0]
+
+
+@pytest.mark.parametrize(
+    ("start_steps", "calls", "deadlock"),
+    [((2, 2), 2, 0), ((4, 4), 4, 0), ((5, 5), 5, 1), ((12, 12), 5, 1)],
+)
+def test_recovery_starts_where_the_policy_deadlocks(start_steps, calls: int, deadlock: int):
+    """Two steps of walking, then no one moves: at step 2 + DEADLOCK_STEPS it is a deadlock."""
+    assert DEADLOCK_STEPS == 3
+    name = "test_demos_rec_head_on"
+    rec = _register(Recorder(), name)
+    policy = _scripted([4, 3])  # right, left: towards each other
+    demos, stats = expert_rollouts(
+        HEAD_ON, name, episodes=1, seed=3, start_policy=policy, start_steps=start_steps
+    )
+    assert policy.module.calls == calls  # stopped at the drawn step or at the deadlock
+    assert stats["recovery_starts"] == 1 and stats["deadlock_starts"] == deadlock
+    (call,) = rec.calls
+    stuck = np.array([[0, 2], [0, 3]])
+    assert np.array_equal(call["starts"], stuck) and np.array_equal(call["goals"], HEAD_ON.goals)
+    (plan,) = rec.solved_paths()
+    makespan = len(plan) - 1
+    assert demos.shape == (1, makespan) and stats["mean_makespan"] == makespan
+    ref = _replay_from(HEAD_ON, 3, stuck, plan)  # seed 3: tie-break (1, 0), not the default
+    _assert_equal(demos[0].exclude(MASK), ref)  # first observation = set_state's, then exact
+    terminated = demos.get(("next", keys.TERMINATED))[0, :, 0]
+    assert terminated.tolist() == [False] * (makespan - 1) + [True]
+    assert demos.get(("next", *keys.EP_MAKESPAN))[0, -1, 0] == makespan  # a new episode
+
+
+def test_recovery_from_pushing_into_an_agent_parked_on_its_goal():
+    cfg = EnvConfig(
+        map="empty-8-8",
+        num_agents=2,
+        max_steps=20,
+        map_pool_size=1,
+        starts=[[0, 0], [0, 3]],
+        goals=[[0, 5], [0, 3]],
+    )
+    name = "test_demos_rec_parked"
+    rec = _register(Recorder(), name)
+    policy = _scripted([4, 0])  # agent 0 walks right into agent 1, who stays on its goal
+    demos, stats = expert_rollouts(cfg, name, episodes=1, seed=0, start_policy=policy)
+    assert policy.module.calls == 2 + DEADLOCK_STEPS
+    assert stats["recovery_starts"] == stats["deadlock_starts"] == 1
+    assert rec.calls[0]["starts"].tolist() == [[0, 2], [0, 3]]
+    (plan,) = rec.solved_paths()
+    assert demos.shape == (1, len(plan) - 1) and bool(demos.get(MASK).all())
+    assert bool(demos.get(("next", keys.TERMINATED))[0, -1].all())
+
+
+@pytest.mark.parametrize("start_steps", [(1, 1), (2, 3)])
+def test_a_policy_that_solves_first_gives_ordinary_demos(start_steps):
+    cfg = EnvConfig(
+        map="empty-8-8",
+        num_agents=2,
+        max_steps=20,
+        map_pool_size=1,
+        starts=[[0, 0], [0, 3]],
+        goals=[[1, 0], [1, 3]],
+    )
+    policy = _scripted([2, 2])  # down, down: solved at step 1
+    demos, stats = expert_rollouts(
+        cfg, "pibt_swap", episodes=3, seed=1, batch=2, start_policy=policy, start_steps=start_steps
+    )
+    plain, plain_stats = expert_rollouts(cfg, "pibt_swap", episodes=3, seed=1, batch=2)
+    assert policy.module.calls == 2  # one step per env batch: every row solved
+    assert stats["recovery_starts"] == stats["deadlock_starts"] == 0
+    _assert_equal(demos, plain)
+    for k in ("episodes", "transitions", "unsolved", "mean_makespan"):
+        assert stats[k] == plain_stats[k], k
+
+
+def test_recovery_demos_are_reproducible_with_a_q_network_policy():
+    torch.manual_seed(0)
+    policy = make_qvalue_policy(build_qnet(QNetConfig(), ObservationShape())).eval()
+    runs = [
+        expert_rollouts(RANDOM, "pibt_swap", episodes=6, seed=2, batch=4, start_policy=policy)
+        for _ in range(2)
+    ]
+    (a, sa), (b, sb) = runs
+    _assert_equal(a, b)
+    timings = {"planner_s", "env_s", "policy_s"}
+    assert {k: v for k, v in sa.items() if k not in timings} == {
+        k: v for k, v in sb.items() if k not in timings
+    }
+    # an untrained network never solves a swapped pair: every episode starts from its state
+    assert sa["recovery_starts"] == 6 and 0 <= sa["deadlock_starts"] <= 6
+    assert sa["episodes"] == 6 and set(timings) <= set(sa)
+    other, _ = expert_rollouts(
+        RANDOM, "pibt_swap", episodes=6, seed=2, batch=4, start_policy=policy, start_steps=(1, 1)
+    )
+    assert not torch.equal(other.get(keys.SPATIAL)[:, 0], a.get(keys.SPATIAL)[:, 0])
+
+
+@pytest.mark.parametrize("start_steps", [(0, 5), (5, 4), (1, 21), (1.0, 2), (True, 2), (3,), "15"])
+def test_start_steps_errors_name_the_argument(start_steps):
+    with pytest.raises(ValueError, match="start_steps"):
+        expert_rollouts(
+            HEAD_ON,
+            "pibt_swap",
+            episodes=1,
+            seed=0,
+            start_policy=_scripted([0, 0]),
+            start_steps=start_steps,
+        )
