@@ -1,11 +1,13 @@
-"""Greedy success vs agent-steps on curriculum stages 0-1, plotted to docs/img/.
+"""Greedy success vs agent-steps of a training run (stage and held-out evaluations), to docs/img/.
 
     # train ``experiment=learning_curve`` for 15 minutes (SIGTERM at the deadline), then plot
     python benchmarks/learning_curve.py --minutes 15 --run-dir /tmp/lc
     # plot (and tabulate) a run that already exists, e.g. one started with nohup
     python benchmarks/learning_curve.py --run-dir outputs/2026-12-12/07-34-16
-    # extra Hydra overrides after --
+    # extra Hydra overrides after --, another preset with --experiment
     python benchmarks/learning_curve.py --minutes 30 --run-dir /tmp/lc2 -- optim.lr=1e-4
+    python benchmarks/learning_curve.py --minutes 10 --run-dir /tmp/p --experiment paper \
+        -- curriculum.stop_stage=0 collector.start_method=fork
 
 Reads the run's CSV scalars (``eval/success``: greedy success on 100 held-out episodes,
 ``episode/success``: the epsilon-greedy training episodes, ``train/wall_s``) and
@@ -37,17 +39,28 @@ def read_scalar(run: Path, name: str) -> list[tuple[float, float]]:
 
 
 def read_events(run: Path) -> list[dict]:
+    """The run's events with ``wall_s`` counted over the whole run: a resumed process restarts
+    its clock at 0, so each ``resumed`` event adds the wall time reached before it."""
     path = run / "events.jsonl"
-    return [json.loads(line) for line in path.open()] if path.is_file() else []
+    events = [json.loads(line) for line in path.open()] if path.is_file() else []
+    offset = last = 0.0
+    for e in events:
+        if e["event"] == "resumed":
+            offset = last
+        e["wall_s"] = e.get("wall_s", 0.0) + offset
+        last = e["wall_s"]
+    return events
 
 
-def train_for(minutes: float, run_dir: Path, overrides: list[str]) -> None:
-    """Run ``python -m panama.train experiment=learning_curve`` and stop it at the deadline."""
+def train_for(
+    minutes: float, run_dir: Path, overrides: list[str], experiment: str = "learning_curve"
+) -> None:
+    """Run ``python -m panama.train experiment=<experiment>`` and stop it at the deadline."""
     cmd = [
         sys.executable,
         "-m",
         "panama.train",
-        "experiment=learning_curve",
+        f"experiment={experiment}",
         f"hydra.run.dir={run_dir}",
         *overrides,
     ]
@@ -70,12 +83,7 @@ def summarize(run: Path) -> list[dict]:
     heldout = read_scalar(run, "eval/heldout_success")
     stages = read_scalar(run, "eval/stage")
     updates = read_scalar(run, "train/updates")
-    walls = read_scalar(run, "train/wall_s")  # (agent_steps, wall seconds) while training
-    end = {"agent_steps": 0, "wall_s": 0.0}
-    if walls:
-        end = {"agent_steps": int(walls[-1][0]), "wall_s": walls[-1][1]}
-    if events and events[-1]["agent_steps"] >= end["agent_steps"]:
-        end = events[-1]
+    end = events[-1] if events else {"agent_steps": 0, "wall_s": 0.0}
     rows = []
     for k, start in sorted(starts.items()):
         mine = [v for (s, v), (_, st) in zip(evals, stages, strict=False) if int(st) == k]
@@ -159,7 +167,7 @@ def plot(run: Path, out: Path, threshold: float = 0.9, title: str = "") -> None:
         xlabel="agent-steps (millions)",
         ylabel="success rate",
         ylim=(0, 1.08),
-        title=title or "PANAMA curriculum stages 0-1 on CPU (2 cores)",
+        title=title or "PANAMA curriculum on CPU (2 cores)",
     )
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
@@ -175,10 +183,11 @@ def main() -> None:
     ap.add_argument("--minutes", type=float, default=0.0, help="train first (0 = only plot)")
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "img" / "learning_curve.png")
     ap.add_argument("--title", default="", help="plot title")
+    ap.add_argument("--experiment", default="learning_curve", help="preset to train")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for the training run")
     args = ap.parse_args()
     if args.minutes > 0:
-        train_for(args.minutes, args.run_dir, args.overrides)
+        train_for(args.minutes, args.run_dir, args.overrides, args.experiment)
     print(
         "| stage | name | graduated | agent-steps | learning steps | minutes | evals "
         "| best greedy (stage eval) | last | best greedy (held-out) | held-out at graduation |"

@@ -14,8 +14,8 @@ from panama.env import EnvConfig, keys, make_env
 from panama.evaluation.baselines import PlanResult, get_planner, register_planner
 from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_policy
 from panama.training.demos import (
-    MASK,
     DEADLOCK_STEPS,
+    MASK,
     DemoConfig,
     expert_rollouts,
     path_actions,
@@ -329,7 +329,14 @@ def _replay_from(cfg: EnvConfig, seed: int, starts: np.ndarray, plan: np.ndarray
         td = env.step(td)
         assert np.array_equal(env.state.cell.numpy()[0], plan[t + 1, :, 0] * 8 + plan[t + 1, :, 1])
         frames.append(td.clone())
-        td = step_mdp(td, keep_other=True, exclude_action=True)
+        td = step_mdp(
+            td,
+            keep_other=True,
+            exclude_action=True,
+            reward_keys=env.reward_keys,
+            done_keys=env.done_keys,
+            action_keys=env.action_keys,
+        )
     return torch.stack(frames, 1)[0]
 
 
@@ -404,6 +411,17 @@ def test_a_policy_that_solves_first_gives_ordinary_demos(start_steps):
         assert stats[k] == plain_stats[k], k
 
 
+@pytest.fixture
+def one_torch_thread():
+    """As the trainer makes demos: with two threads on a busy 2-core box the network's small
+    forwards stall (this test took 8 s instead of 0.4 s)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+@pytest.mark.usefixtures("one_torch_thread")
 def test_recovery_demos_are_reproducible_with_a_q_network_policy():
     torch.manual_seed(0)
     policy = make_qvalue_policy(build_qnet(QNetConfig(), ObservationShape())).eval()
