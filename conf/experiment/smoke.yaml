@@ -24,6 +24,8 @@ buffer:
 demos:
   episodes: 8
   pretrain_updates: 16
+  recovery_episodes: 4
+  recovery_updates: 8
 curriculum:
   stop_stage: 0
 logger:

@@ -96,6 +96,12 @@ class DemoConfig:
         pretrain_updates: learning steps on demonstrations alone before epsilon-greedy
             collection starts, per stage; after 3000 (batch 256) the greedy policy solved 0.87
             of the stage-0 evaluation by imitation alone.
+        recovery_episodes: after pretraining, this many more expert episodes that start where
+            the pretrained greedy policy leaves a stage instance (after a random number of its
+            steps, or as soon as it deadlocks): the planner shows the way out of states the
+            planner itself never visits (DAgger's covariate shift). 0 = off.
+        recovery_updates: learning steps on all demonstrations after the recovery episodes are
+            added, before collection starts.
     """
 
     enabled: bool = True
@@ -107,6 +113,8 @@ class DemoConfig:
     margin_weight: float = 1.0
     priority_bonus: float = 1.0
     pretrain_updates: int = 3000
+    recovery_episodes: int = 0
+    recovery_updates: int = 1000
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -119,7 +127,8 @@ class DemoConfig:
                     f"demos.planner must be 'auto' or one of "
                     f"{available_planners()}, got {self.planner!r}"
                 )
-        for name, lo in (("episodes", 1), ("seed", 0), ("pretrain_updates", 0)):
+        for name, lo in (("episodes", 1), ("seed", 0), ("pretrain_updates", 0),
+                         ("recovery_episodes", 0), ("recovery_updates", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < lo:
                 raise ValueError(f"demos.{name} must be an int >= {lo}, got {value!r}")

@@ -217,6 +217,14 @@ class Trainer:
                     return "interrupted"
                 if self._evaluate(k, eval_env, heldout_env):  # imitation alone may suffice
                     return "graduated"
+            d = cfg.demos
+            if d.recovery_episodes and s.stage_updates < d.pretrain_updates + d.recovery_updates:
+                self._add_demonstrations(k, recovery=True)  # DAgger-style: the policy's states
+                self._pretrain(d.pretrain_updates + d.recovery_updates - s.stage_updates)
+                if self.stop.requested:
+                    return "interrupted"
+                if self._evaluate(k, eval_env, heldout_env):
+                    return "graduated"
         # collector: workers get a copy of the actor; fresh env seeds per (stage, generation),
         # none whose map pool would hold an evaluation map
         s.collector_generation += 1
@@ -241,40 +249,46 @@ class Trainer:
             close_collector(self.collector)
             self.collector = None
 
-    def _add_demonstrations(self, k: int, chunk_agent_steps: int = 200_000) -> None:
-        """Plan ``demos.episodes`` stage instances, replay them in the env, store them first.
+    def _add_demonstrations(
+        self, k: int, recovery: bool = False, chunk_agent_steps: int = 200_000
+    ) -> None:
+        """Plan stage instances, replay them in the env, store them first (protected).
 
-        Made in chunks of at most ``chunk_agent_steps`` agent-steps (counted at max_steps):
-        observations take ~7 KB per agent-step in float32 before the compact encoding, so the
-        whole set is never in memory at once. Each chunk's env draws its own map pool.
+        ``recovery``: ``demos.recovery_episodes`` episodes that start where the current greedy
+        policy leaves an instance (its deadlocks included), instead of ``demos.episodes`` from
+        fresh resets. Made in chunks of at most ``chunk_agent_steps`` agent-steps (counted at
+        max_steps): observations take ~7 KB per agent-step in float32 before the compact
+        encoding, so the whole set is never in memory at once. Each chunk's env draws its own
+        map pool.
         """
         d, a = self.cfg.demos, self.cfg.algo
         per_episode = self.env_cfg.max_steps * self.env_cfg.num_agents
         chunk = max(64, chunk_agent_steps // per_episode)
         planner = resolve_planner(d.planner, self.env_cfg)
+        episodes = d.recovery_episodes if recovery else d.episodes
+        start_policy = self.policy if recovery else None
         totals: dict[str, float] = {}
+        before = len(self.rb)
         threads = torch.get_num_threads()
         torch.set_num_threads(1)  # the env's small copies stall with 2 threads on a busy box
         with timeit("demos"):
-            for i, start in enumerate(range(0, d.episodes, chunk)):
-                seed = d.seed + 1009 * k + 100_003 * i
-                count = min(chunk, d.episodes - start)
+            for i, start in enumerate(range(0, episodes, chunk)):
+                seed = d.seed + 1009 * k + 100_003 * i + (50_021 if recovery else 0)
+                count = min(chunk, episodes - start)
                 batch, stats = expert_rollouts(
-                    self.env_cfg, planner, count, seed, d.time_limit_s
+                    self.env_cfg, planner, count, seed, d.time_limit_s, start_policy=start_policy
                 )
                 self.rb.extend(per_agent_transitions(batch, a.n_step, a.gamma, expert=True))
-                for name, value in stats.items():
-                    if isinstance(value, int | float):
+                for name, value in stats.items():  # counts and seconds add up over chunks
+                    if isinstance(value, int | float) and name != "mean_makespan":
                         totals[name] = totals.get(name, 0.0) + float(value)
             protected = self.rb.writer.protect()
         torch.set_num_threads(threads)
-        self.state.demo_transitions += protected
+        self.state.demo_transitions += len(self.rb) - before
         self.logger.event(
-            "demonstrations", self.state.agent_steps, stage=k, planner=planner,
-            protected=protected, episodes=int(totals.get("episodes", 0)),
-            unsolved=int(totals.get("unsolved", 0)),
-            planner_s=round(totals.get("planner_s", 0.0), 2),
-            env_s=round(totals.get("env_s", 0.0), 2),
+            "recovery_demonstrations" if recovery else "demonstrations",
+            self.state.agent_steps, stage=k, planner=planner, protected=protected,
+            **{n: round(v, 2) for n, v in totals.items()},
         )
         log.info("stage %d: %d demonstration transitions from %s", k, protected, planner)
 

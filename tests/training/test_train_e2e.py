@@ -70,11 +70,14 @@ def test_smoke_run_writes_outputs(smoke_run: Path):
     events = [r["event"] for r in records]
     assert events[0] == "stage_start" and events[-1] == "run_end"
     assert "seed: 0" in (smoke_run / "config.yaml").read_text()
-    # DQfD: 8 solved expert episodes stored first and protected, 16 pretraining steps
+    # DQfD: 8 solved expert episodes stored first and protected, 16 pretraining steps, then 4
+    # recovery episodes from the pretrained policy's states and 8 more steps
     demos = next(r for r in records if r["event"] == "demonstrations")
     assert demos["episodes"] == 8 and demos["unsolved"] == 0 and demos["protected"] > 0
-    assert state["demo_transitions"] == demos["protected"]
-    assert state["pretrain_updates"] == 16
+    recovery = next(r for r in records if r["event"] == "recovery_demonstrations")
+    assert recovery["episodes"] == 4 and recovery["protected"] > demos["protected"]
+    assert state["demo_transitions"] == recovery["protected"]
+    assert state["pretrain_updates"] == 16 + 8
     assert (smoke_run / "csv/scalars/pretrain/margin.csv").is_file()
 
 
