@@ -1,15 +1,19 @@
 """Training throughput on this machine: collection, learner updates, and the loop's time split.
 
-    python benchmarks/bench_train.py                 # ~2 minutes on a 2-core box
+    python benchmarks/bench_train.py                 # ~5 minutes on a 2-core box
     python benchmarks/bench_train.py --seconds 20 --workers 1 2 4
 
 1. Collection: agent-steps/s of MultiAsyncCollector with 1 and 2 workers (and the in-process
    Collector), stage-0 env (random-32-32-10, N=2, B=16 per worker), epsilon-greedy actor with the
    default Q-network, no learning.
-2. Learner: updates/s at batch 64 (PRB sample + decode, Double-DQN loss, AdamW, clip, soft
-   update, priority update, beta step) on a buffer of real stage-0 transitions.
-3. Loop: the full Trainer (async collector, 2 workers, design defaults) for a fixed budget;
-   share of wall time per named timing block (collect = waiting for a batch).
+2. Learner: learned transitions/s of the previous default (TorchRL DQNLoss + SoftUpdate, fp32,
+   batch 64, TD(0)) and of QLoss at batch 64/256/512 in fp32 and bf16 (3-step + margin), side by
+   side in interleaved rounds so every case sees the same machine load. Each update is PRB
+   sample + decode, loss, backward, clip, AdamW, soft update, priority update, beta step, on a
+   buffer of real stage-0 transitions.
+3. Loop: the full Trainer (async collector, 2 workers, stage 0, no demonstrations) for a fixed
+   budget, previous and new configuration and learner threads 1 vs 2; share of wall time per
+   named timing block (collect = waiting for a batch).
 Prints markdown tables (docs/training.md quotes them).
 """
 
@@ -41,6 +45,7 @@ from panama.training.collector import (
     make_train_env,
 )
 from panama.training.curriculum import CurriculumConfig, stage_env_config
+from panama.training.demos import DemoConfig
 from panama.training.loss import (
     AlgoConfig,
     OptimConfig,
@@ -151,9 +156,7 @@ def bench_learner(seconds: float, rounds: int = 3) -> list[tuple[str, int, float
                 step()
                 n += 1
             rates[i].append(n / (time.perf_counter() - t0))
-    return [
-        (c[0], c[2], float(np.median(r))) for c, r in zip(LEARNER_CASES, rates, strict=True)
-    ]
+    return [(c[0], c[2], float(np.median(r))) for c, r in zip(LEARNER_CASES, rates, strict=True)]
 
 
 def bench_memory() -> tuple[float, float]:
@@ -172,24 +175,45 @@ def bench_memory() -> tuple[float, float]:
     return out[0], out[1]
 
 
-def bench_loop(agent_steps: int, workers: int, start_method: str) -> dict[str, float]:
+LOOP_CASES = [  # (label, algo overrides, learner threads); demonstrations off in all
+    (
+        "previous default: TD(0), batch 64, fp32",
+        {"n_step": 1, "batch_size": 64, "precision": "fp32"},
+        0,
+    ),
+    ("new default: 3-step, batch 256, bf16, learner 2 threads", {}, 2),
+    ("new default: 3-step, batch 256, bf16, learner 1 thread", {}, 1),
+]
+
+
+def bench_loop(
+    agent_steps: int, workers: int, start_method: str, algo: dict, threads: int
+) -> dict[str, float]:
+    """The whole Trainer loop on stage 0 (no demonstrations, so only the loop is timed)."""
     cfg = TrainConfig(
         total_agent_steps=agent_steps,
+        threads=threads,
+        algo=AlgoConfig(**algo),
+        demos=DemoConfig(enabled=False),
         collector=CollectorConfig(num_workers=workers, start_method=start_method),
         logger=LoggerConfig(backends=["csv"], progress_bar=False),
         curriculum=CurriculumConfig(eval_interval_agent_steps=agent_steps // 2),
         checkpoint=CheckpointConfig(interval_agent_steps=0, interval_minutes=0),
     )
+    threads_before = torch.get_num_threads()
+    timeit.erase()
     with tempfile.TemporaryDirectory() as tmp:
         trainer = Trainer(cfg, Path(tmp))
         t0 = time.perf_counter()
         state = trainer.run()
         wall = time.perf_counter() - t0
+    torch.set_num_threads(threads_before)
     totals = timeit.todict(percall=False)
     out = {k: v / wall for k, v in totals.items()}
     out["wall_s"] = wall
     out["agent_steps/s"] = state.agent_steps / wall
     out["updates/s"] = state.updates / wall
+    out["transitions/s"] = state.updates * cfg.algo.batch_size / wall
     return out
 
 
@@ -229,16 +253,26 @@ def main() -> None:
     for label, batch, ups in results:
         print(f"| {label} | {ups:.1f} | {ups * batch:,.0f} | {ups * batch / base:.2f}x |")
 
-    loop = bench_loop(args.loop_agent_steps, 2, args.start_method)
     print(
-        f"\nTrainer loop, 2 async workers, {args.loop_agent_steps:,} agent-steps in "
-        f"{loop['wall_s']:.0f} s: {loop['agent_steps/s']:,.0f} agent-steps/s, "
-        f"{loop['updates/s']:.1f} updates/s"
+        f"\nTrainer loop, stage 0, 2 async workers, {args.loop_agent_steps:,} agent-steps each "
+        "(wall-time shares of the named blocks; collect = waiting for a batch)"
     )
-    print("| block | share of wall time |\n|---|---|")
-    for name in ("collect", "store", "learn", "sync", "eval", "checkpoint"):
-        if name in loop:
-            print(f"| {name} | {loop[name]:.1%} |")
+    print(
+        "| loop | agent-steps/s | updates/s | learned transitions/s | vs previous | learn "
+        "| store | collect | sync | eval |\n|---|---|---|---|---|---|---|---|---|---|"
+    )
+    base = 0.0
+    for label, algo, threads in LOOP_CASES:
+        loop = bench_loop(args.loop_agent_steps, 2, args.start_method, algo, threads)
+        base = base or loop["transitions/s"]
+        shares = " | ".join(
+            f"{loop.get(n, 0.0):.0%}" for n in ("learn", "store", "collect", "sync", "eval")
+        )
+        print(
+            f"| {label} | {loop['agent_steps/s']:,.0f} | {loop['updates/s']:.1f} | "
+            f"{loop['transitions/s']:,.0f} | {loop['transitions/s'] / base:.2f}x | {shares} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":
