@@ -47,7 +47,8 @@ def read_events(run: Path) -> list[dict]:
     for e in events:
         if e["event"] == "resumed":
             offset = last
-        e["wall_s"] = e.get("wall_s", 0.0) + offset
+        if e["event"] != "graduated":  # graduation records carry the run's own total already
+            e["wall_s"] = e.get("wall_s", 0.0) + offset
         last = e["wall_s"]
     return events
 
@@ -90,8 +91,8 @@ def summarize(run: Path) -> list[dict]:
         held = [v for (s, v), (_, st) in zip(heldout, stages, strict=False) if int(st) == k]
         g = grads.get(k)
         stop = g or end
-        last_updates = g["updates"] if g else (updates[-1][1] if updates else 0.0)
         before = grads[k - 1]["updates"] if k - 1 in grads else 0  # learning steps are cumulative
+        last_updates = g["updates"] if g else max(updates[-1][1] if updates else 0.0, before)
         rows.append(
             {
                 "stage": k,
