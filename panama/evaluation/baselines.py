@@ -71,6 +71,7 @@ _BUILTIN: dict[str, str] = {
     "pibt": "panama.evaluation.pibt:plan_pibt",
     "pibt_net": "panama.evaluation.pibt:plan_pibt_net",
     "pibt_swap": "panama.evaluation.pibt:plan_pibt_swap",
+    "pibt_swap_env": "panama.evaluation.pibt:plan_pibt_swap_env",
     "lacam": "panama.evaluation.lacam:plan_lacam",
     "lacam_net": "panama.evaluation.lacam:plan_lacam_net",
     "independent": "panama.evaluation.independent:plan_independent",

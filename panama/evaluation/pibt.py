@@ -23,6 +23,7 @@ from panama.evaluation.pibt_kernels import (
     init_priorities,
     neighbour_table,
     rollout,
+    rollout_env_priority,
     set_new_config,
 )
 from panama.maps.grid import GridMap, as_blocked
@@ -116,9 +117,18 @@ class Workspace:
 
 
 def run_pibt(
-    problem: Problem, *, seed: int, max_steps: int, time_limit_s: float, swap: bool
+    problem: Problem,
+    *,
+    seed: int,
+    max_steps: int,
+    time_limit_s: float,
+    swap: bool,
+    tiebreak: np.ndarray | None = None,
 ) -> tuple[np.ndarray, bool]:
-    """PIBT rollout -> ((T+1, N) int32 configurations, solved). Checks the clock every 64 steps."""
+    """PIBT rollout -> ((T+1, N) int32 configurations, solved). Checks the clock every 64 steps.
+
+    ``tiebreak`` (N,) switches to the env's dynamic priorities (``rollout_env_priority``).
+    """
     deadline = time.perf_counter() + time_limit_s
     ws = Workspace(problem.nbr.shape[0], problem.num_agents, seed)
     configs = np.empty((max_steps + 1, problem.num_agents), dtype=np.int32)  # (T+1, N)
@@ -127,7 +137,12 @@ def run_pibt(
     t = 0
     while t < max_steps and time.perf_counter() < deadline:
         t_end = min(t + 64, max_steps)
-        t_next = rollout(configs, t, t_end, prio, problem.kernel_args, ws.arrays, swap)
+        if tiebreak is None:
+            t_next = rollout(configs, t, t_end, prio, problem.kernel_args, ws.arrays, swap)
+        else:
+            t_next = rollout_env_priority(
+                configs, t, t_end, tiebreak, problem.kernel_args, ws.arrays, swap
+            )
         done = t_next < t_end
         t = t_next
         if done:
@@ -147,12 +162,17 @@ def plan_pibt(
     sinr: np.ndarray | None = None,
     swap: bool = False,
     network_aware: bool = False,
+    tiebreak: np.ndarray | None = None,
 ) -> PlanResult:
     """Classic PIBT until all agents are on their goals or ``max_steps``.
 
     Args:
         swap: add lacam3's swap technique (off by default: the classic algorithm).
         network_aware: among moves towards the goal, prefer higher ``sinr`` cells (pibt_net).
+        tiebreak: (N,) a permutation of 0..N-1: order agents every step by PanamaEnv's
+            priority rule (distance, then this tie-break, on-goal agents last) instead of
+            PIBT's elapsed time (``pibt_swap_env``: demonstrations consistent with what the
+            agents observe about each other's priority).
     """
     warmup()
     t0 = time.perf_counter()
@@ -161,8 +181,9 @@ def plan_pibt(
     if not problem.reachable:
         configs, solved = problem.start[None].copy(), False
     else:
+        tb = None if tiebreak is None else np.ascontiguousarray(tiebreak, dtype=np.int64)
         configs, solved = run_pibt(
-            problem, seed=seed, max_steps=steps, time_limit_s=time_limit_s, swap=swap
+            problem, seed=seed, max_steps=steps, time_limit_s=time_limit_s, swap=swap, tiebreak=tb
         )
     wall = time.perf_counter() - t0
     return PlanResult(
@@ -173,6 +194,7 @@ def plan_pibt(
         expanded=len(configs) - 1,
         info={
             "planner": "pibt_net" if network_aware else ("pibt_swap" if swap else "pibt"),
+            "env_priority": tiebreak is not None,
             "swap": swap,
             "reachable": problem.reachable,
         },
@@ -208,12 +230,22 @@ def plan_pibt_swap(
     return plan_pibt(grid, starts, goals, swap=True, **kwargs)  # type: ignore[arg-type]
 
 
+def plan_pibt_swap_env(
+    grid: GridMap | np.ndarray, starts: np.ndarray, goals: np.ndarray, **kwargs: object
+) -> PlanResult:
+    """PIBT+swap ordered by PanamaEnv's priorities; needs ``tiebreak`` (default 0..N-1)."""
+    if kwargs.get("tiebreak") is None:
+        kwargs["tiebreak"] = np.arange(len(starts))
+    return plan_pibt(grid, starts, goals, swap=True, **kwargs)  # type: ignore[arg-type]
+
+
 __all__ = [
     "Problem",
     "Workspace",
     "plan_pibt",
     "plan_pibt_net",
     "plan_pibt_swap",
+    "plan_pibt_swap_env",
     "prepare",
     "run_pibt",
     "set_new_config",

@@ -290,11 +290,40 @@ def rollout(configs, t0, t1, prio, g, ws, swap):
     return t
 
 
+@numba.njit(cache=True)
+def env_priority_order(q, dist, tiebreak):
+    """Agents from highest to lowest priority by PanamaEnv's rule: smaller distance first, ties
+    to the smaller tie-break value, agents on their goal last (among themselves by tie-break)."""
+    n = q.shape[0]
+    key = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        d = dist[i, q[i]]
+        key[i] = np.int64(d) * n + tiebreak[i] + (np.int64(1) << 50 if d == 0 else 0)
+    return np.argsort(key, kind="mergesort")
+
+
+@numba.njit(cache=True)
+def rollout_env_priority(configs, t0, t1, tiebreak, g, ws, swap):
+    """``rollout`` with the env's dynamic priorities instead of PIBT's elapsed-time ones, so a
+    demonstration yields exactly where the env's priority (what the observation shows) says."""
+    dist, goal = g[2], g[3]
+    n = configs.shape[1]
+    t = t0
+    while t < t1 and not (configs[t] == goal).all():
+        q_to = np.full(n, -1, dtype=np.int32)
+        set_new_config(configs[t], q_to, env_priority_order(configs[t], dist, tiebreak), g, ws, swap)
+        configs[t + 1] = q_to
+        t += 1
+    return t
+
+
 __all__ = [
     "RANDOM_TIE_SCALE",
+    "env_priority_order",
     "init_priorities",
     "neighbour_table",
     "rollout",
+    "rollout_env_priority",
     "set_new_config",
     "update_priorities",
 ]

@@ -63,6 +63,8 @@ AUTO = "auto"
 AUTO_PLANNER = {False: "pibt_swap", True: "lacam_net"}
 # A row whose agents all stood still this many consecutive steps is deadlocked: take its state.
 DEADLOCK_STEPS = 3
+# Planners that take the episode's tie-break permutation and order agents by the env's rule.
+ENV_PRIORITY_PLANNERS = frozenset({"pibt_swap_env"})
 # Give up after this many env batches per batch that would suffice if every row were solved.
 _MAX_BATCH_FACTOR = 4
 # (drow + 1) * 3 + (dcol + 1) -> action, -1 for moves that are not one of the five actions
@@ -264,6 +266,7 @@ def _plan_batch(
     for r, m in enumerate(map_ids.tolist()):
         if len(plans) == need:
             break
+        extra = {"tiebreak": start.tiebreak[r]} if planner in ENV_PRIORITY_PLANNERS else {}
         res = plan_fn(
             pool[m],
             starts[r],
@@ -272,6 +275,7 @@ def _plan_batch(
             seed=int(seeds.integers(2**31 - 1)),
             max_steps=env.max_steps,
             sinr=None if sinr is None else sinr[m],
+            **extra,
         )
         paths = np.asarray(res.paths, dtype=np.int64)  # (T+1, N, 2)
         on_goal = (paths == goals[r]).all(-1).all(-1)  # (T+1,)
