@@ -56,11 +56,15 @@ from panama.maps import ACTION_DELTAS
 
 MASK = "mask"  # (E, T) bool: the step exists (False on padding)
 AUTO = "auto"
-# "auto" planners: PIBT with swaps solves the swapped-pair stages in ~1 ms per instance; with the
-# network on, LaCAM* with SINR tie-breaks: pibt_net (no swap technique) leaves 1-2% of the
-# warehouse N=8 instances unsolved (it livelocks to max_steps), the hardest ones, and dropping
-# them would bias the demonstrations towards easy episodes.
-AUTO_PLANNER = {False: "pibt_swap", True: "lacam_net"}
+# "auto" planners: with the network off, PIBT+swap ordered by the env's own dynamic priorities
+# (pibt_swap_env): who yields in a demonstration is then what the observation shows (the
+# intentions channel marks higher-priority agents). Imitation alone solved 0.77 of the Room-6
+# stage (held-out 0.82) against 0.41 (0.49) with PIBT's elapsed-time priorities, which often
+# make the agent the env ranks higher give way. It leaves ~0.4% of Room-6 instances unsolved
+# (dynamic priorities can livelock). With the network on, LaCAM* with SINR tie-breaks:
+# pibt_net (no swap technique) leaves 1-2% of the warehouse N=8 instances unsolved, the hardest
+# ones, and dropping them would bias the demonstrations towards easy episodes.
+AUTO_PLANNER = {False: "pibt_swap_env", True: "lacam_net"}
 # A row whose agents all stood still this many consecutive steps is deadlocked: take its state.
 DEADLOCK_STEPS = 3
 # Planners that take the episode's tie-break permutation and order agents by the env's rule.
@@ -80,9 +84,10 @@ class DemoConfig:
         enabled: make demonstrations at the start of every curriculum stage (the default:
             with the design's rewards, pure reinforcement learning does not graduate stage 0
             on a 2-core CPU; ``experiment=paper`` turns it off).
-        planner: a planner registry name, or ``auto``: ``pibt_swap`` with the network off
-            (solves every swapped-pair stage in about a millisecond), ``lacam_net`` with it on
-            (the network-aware planner that solves reliably; see ``AUTO_PLANNER``).
+        planner: a planner registry name, or ``auto``: ``pibt_swap_env`` with the network off
+            (PIBT+swap ordered by the env's priorities, about a millisecond per instance),
+            ``lacam_net`` with it on (the network-aware planner that solves reliably; see
+            ``AUTO_PLANNER``).
         episodes: solved expert episodes per stage; 1024 gives ~5x10^4 (stage 0) to ~10^6
             (warehouse, N=8) agent-steps. With 256, stage 0 plateaued at 0.5-0.8 greedy success
             once the agent's own data outnumbered the demonstrations 50:1 (docs/training.md).

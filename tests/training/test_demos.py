@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -259,7 +261,7 @@ def test_network_planners_get_the_envs_sinr_map():
 
 
 def test_auto_planner_follows_the_network_switch():
-    assert resolve_planner("auto", RANDOM) == "pibt_swap"
+    assert resolve_planner("auto", RANDOM) == "pibt_swap_env"
     assert resolve_planner("auto", EnvConfig(network=True)) == "lacam_net"
     assert resolve_planner("lacam", RANDOM) == "lacam"
 
@@ -455,3 +457,24 @@ def test_start_steps_errors_name_the_argument(start_steps):
             start_policy=_scripted([0, 0]),
             start_steps=start_steps,
         )
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_env_priority_expert_gets_each_episodes_tiebreak_and_replays(seed: int, monkeypatch):
+    from panama.evaluation import baselines
+    from panama.evaluation.pibt import plan_pibt_swap_env
+
+    seen: list[np.ndarray] = []
+
+    def spy(grid, starts, goals, **kwargs):
+        seen.append(np.asarray(kwargs["tiebreak"]))
+        return plan_pibt_swap_env(grid, starts, goals, **kwargs)
+
+    monkeypatch.setitem(baselines._REGISTRY, "pibt_swap_env", spy)
+    four = dataclasses.replace(RANDOM, num_agents=4)
+    # expert_rollouts raises if the env ever leaves the plan, so returning is the replay check
+    _, stats = expert_rollouts(four, "pibt_swap_env", episodes=5, seed=seed, batch=4)
+    assert stats["episodes"] == 5 and len(seen) == 5 + stats["unsolved"]
+    for tiebreak in seen:
+        assert sorted(tiebreak.tolist()) == [0, 1, 2, 3]
+    assert len({tuple(t.tolist()) for t in seen}) > 1  # the episodes' own draws, not 0..N-1
