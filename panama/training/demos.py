@@ -298,6 +298,18 @@ def _plan_batch(
     return _Batch(pos, goal, length, unsolved)
 
 
+def _next_step(env: PanamaEnv, td: TensorDictBase) -> TensorDictBase:
+    """The next step's input: ``("next", ...)`` moved up, the env's other root keys kept."""
+    return step_mdp(
+        td,
+        keep_other=True,
+        exclude_action=True,
+        reward_keys=env.reward_keys,
+        done_keys=env.done_keys,
+        action_keys=env.action_keys,
+    )
+
+
 def _greedy_action(policy: TensorDictModuleBase, td: TensorDictBase) -> torch.Tensor:
     """(B, N) int64 the policy's action, computed on the policy's device (a learner's policy may
     sit on a GPU while the demonstration env runs on the CPU)."""
@@ -338,14 +350,7 @@ def _policy_starts(
             if taken.all():
                 break
             cell = new
-            td = step_mdp(
-                td,
-                keep_other=True,
-                exclude_action=True,
-                reward_keys=env.reward_keys,
-                done_keys=env.done_keys,
-                action_keys=env.action_keys,
-            )
+            td = _next_step(env, td)
     return start
 
 
@@ -403,14 +408,7 @@ def _replay(
         td = env.step(td)
         _check_step(env, plan, t + 1, first)
         frames.append(td)
-        td = step_mdp(
-            td,
-            keep_other=True,
-            exclude_action=True,
-            reward_keys=env.reward_keys,
-            done_keys=env.done_keys,
-            action_keys=env.action_keys,
-        )
+        td = _next_step(env, td)
     steps: TensorDictBase = torch.stack(frames, dim=1)  # [B, T_b]
     del frames
     kept = torch.from_numpy(plan.kept)  # (E_b,)
