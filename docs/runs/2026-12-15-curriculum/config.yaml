@@ -2,7 +2,7 @@ seed: 0
 device: auto
 threads: 0
 total_agent_steps: 0
-resume: ''
+resume: /work/runs/full-2
 name: panama
 env:
   map: random-32-32-10
