@@ -1,4 +1,4 @@
-"""A non-editable install must still find the YAML configs (design §7): build the wheel and
+"""A non-editable install must still find the YAML configs (see docs/getting-started.md): build the wheel and
 compose the default config from it, with the editable source tree hidden."""
 
 from __future__ import annotations

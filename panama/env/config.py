@@ -1,4 +1,4 @@
-"""Typed configuration of the environment and its rewards (defaults from design §2 and §4).
+"""Typed configuration of the environment and its rewards (defaults from docs/env.md and §4).
 
 Plain (not frozen) dataclasses so Hydra/OmegaConf can merge overrides into them; the env never
 writes into them (``PanamaEnv.set_stage`` builds a new config with ``dataclasses.replace``).
@@ -27,7 +27,7 @@ def _int(owner: str, name: str, value: Any, lo: int) -> int:
 
 @dataclass
 class RewardConfig:
-    """Per-agent reward weights (design §2 table); each term is reported separately.
+    """Per-agent reward weights (docs/env.md table); each term is reported separately.
 
     Attributes:
         goal: paid once, on the first arrival at the agent's goal in an episode.

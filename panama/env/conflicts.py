@@ -1,4 +1,4 @@
-"""Simultaneous moves with MAPF conflict rules, vectorized over envs and agents (design §2).
+"""Simultaneous moves with MAPF conflict rules, vectorized over envs and agents (see docs/env.md).
 
 Rules, applied to a fixed point:
 1. A move off the map or into an obstacle becomes a stay (a bump).

@@ -1,4 +1,4 @@
-"""Per-agent observations (design §2): a (4, V, V) field of view and a (3 + 2k) vector.
+"""Per-agent observations (see docs/env.md): a (4, V, V) field of view and a (3 + 2k) vector.
 
 Layers live padded by r (off-map cells are obstacles) in one flat float32 buffer:
   static (P, 2, Hp, Wp), one per pool map: obstacles (1 off the map), normalized SINR on free

@@ -1,4 +1,4 @@
-"""Dynamic priorities (design §2): recomputed every step from the distances to the goals."""
+"""Dynamic priorities (see docs/env.md): recomputed every step from the distances to the goals."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Per-agent rewards (design §2 table), each term reported separately; owns the reward specs."""
+"""Per-agent rewards (docs/env.md table), each term reported separately; owns the reward specs."""
 
 from __future__ import annotations
 

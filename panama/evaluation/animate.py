@@ -2,7 +2,7 @@
 
 Intentions drawn in the animation are the "next planned cells" of each policy kind: for a
 planner, the next cells of its own plan; for env-based policies (learned, random), the cells the
-env broadcasts as intentions (greedy descent of the agent's distance field, design §2).
+env broadcasts as intentions (greedy descent of the agent's distance field, docs/env.md).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from panama.evaluation.config import EvalConfig
     from panama.evaluation.runner import EvalRun
 
-INTENTION_STEPS = 5  # m, the communicated steps of design §2
+INTENTION_STEPS = 5  # m, the communicated steps of docs/env.md
 
 
 def broadcast_intentions(sol: SavedSolution, m: int = INTENTION_STEPS) -> np.ndarray:

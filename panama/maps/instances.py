@@ -36,7 +36,7 @@ def sample_instance(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Draw ``num_agents`` distinct starts and distinct goals in the largest free component.
 
-    Swapped pairs (design §2): for the first ``round(swap_fraction * N // 2)`` pairs (2k, 2k+1),
+    Swapped pairs (see docs/env.md): for the first ``round(swap_fraction * N // 2)`` pairs (2k, 2k+1),
     agent 2k starts on agent 2k+1's goal and vice versa, planting head-on deadlocks that a
     policy must learn to break. The other agents get independent random starts and goals.
 

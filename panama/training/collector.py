@@ -4,7 +4,7 @@ Each worker process builds its own ``PanamaEnv`` with ``batch_size=[B]`` (B epis
 one tensor batch; cheaper than ParallelEnv on few cores) and runs a *copy* of the learner's
 epsilon-greedy actor. The learner pushes ``TensorDict.from_module(actor)`` on a schedule; the
 EGreedyModule's ``eps`` is a buffer of that module, so the current epsilon travels with the
-weights (torchrl-notes §4). Giving the collector the learner's own module would share its
+weights (docs/training.md). Giving the collector the learner's own module would share its
 memory with the workers and bypass the push entirely.
 """
 
@@ -185,7 +185,7 @@ def push_weights(collector: BaseCollector, actor: TensorDictModuleBase) -> None:
 
 
 def close_collector(collector: BaseCollector | None) -> None:
-    """Shut workers down; ``gc.collect`` avoids the exit hang of torchrl-notes pitfall 10."""
+    """Shut workers down; ``gc.collect`` avoids the exit hang of docs/training.md."""
     if collector is None:
         return
     try:

@@ -1,4 +1,4 @@
-"""Curriculum stages (design §4), greedy evaluation on held-out seeds, and graduation.
+"""Curriculum stages (see docs/training.md), greedy evaluation on held-out seeds, and graduation.
 
 A stage fixes the map family, the number of agents and the episode limit; every other env
 setting comes from the base ``env`` config. A new N changes the specs, so each stage gets new
@@ -56,7 +56,7 @@ class CurriculumConfig:
     """Stages and graduation (``curriculum`` config group).
 
     Attributes:
-        stages: the stage list, easiest first (default: the six stages of design §4).
+        stages: the stage list, easiest first (default: the six stages of docs/training.md).
         start_stage: index of the first stage to train (a resumed run continues where it was).
         stop_stage: index of the last stage to train (inclusive); -1 = the last stage.
         threshold: graduation when greedy success >= threshold (Gamma_c).

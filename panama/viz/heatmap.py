@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 SINR_CMAP = "RdYlGn"
-SINR_RANGE_DB = (-10.0, 30.0)  # D-Net's fixed normalization range (dnet.md §4)
+SINR_RANGE_DB = (-10.0, 30.0)  # D-Net's fixed normalization range (docs/wireless.md §4)
 OBSTACLE_RGB = (0.18, 0.18, 0.2)
 
 

@@ -1,4 +1,4 @@
-"""D-Net: the wireless digital twin (dnet.md). numpy inside; torch only at `measure()`.
+"""D-Net: the wireless digital twin (docs/wireless.md). numpy inside; torch only at `measure()`.
 
 Example:
     >>> net = build_network(make_map("warehouse-10-20-10-2-1"), WirelessConfig(), seed=0)

@@ -1,4 +1,4 @@
-"""3GPP sector antenna pattern (dnet.md §2) and the BS-to-cell angles it is evaluated at."""
+"""3GPP sector antenna pattern (docs/wireless.md §2) and the BS-to-cell angles it is evaluated at."""
 
 from __future__ import annotations
 

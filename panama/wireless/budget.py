@@ -1,7 +1,7 @@
-"""Received power per sector, serving sector and SINR for a set of UE points (dnet.md §4).
+"""Received power per sector, serving sector and SINR for a set of UE points (docs/wireless.md §4).
 
 Pure numpy over (sites, sectors, points); the twin feeds it the grid's cell centres, the tests feed
-it the hand-picked points of dnet.md §10.7.
+it the hand-picked points of docs/wireless.md.
 """
 
 from __future__ import annotations

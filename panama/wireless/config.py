@@ -1,4 +1,4 @@
-"""Typed configuration of D-Net, defaults from dnet.md §7.
+"""Typed configuration of D-Net, defaults from docs/wireless.md §7.
 
 The dataclasses are plain (not frozen) so Hydra/OmegaConf can merge overrides into them; the twin
 never writes into them. Lists rather than tuples for the same reason (OmegaConf has no nested
@@ -96,7 +96,7 @@ class DeploymentConfig:
 
 @dataclass
 class AntennaConfig:
-    """3GPP sector pattern (dnet.md §2): paper G_max/φ3dB/θ3dB/tilt, TR 36.814 A_m and SLA_v."""
+    """3GPP sector pattern (docs/wireless.md §2): paper G_max/φ3dB/θ3dB/tilt, TR 36.814 A_m and SLA_v."""
 
     g_max_dbi: float = 17.0
     phi3_deg: float = 65.0
@@ -116,7 +116,7 @@ class AntennaConfig:
 
 @dataclass
 class PathlossConfig:
-    """Scenario switch (dnet.md §1.6) and the few model parameters some scenarios take.
+    """Scenario switch (docs/wireless.md) and the few model parameters some scenarios take.
 
     `d_clutter_m`, `clutter_density`, `clutter_height_m` override the InF LoS-probability defaults
     (sparse 10 m / 0.2 / 2 m, dense 2 m / 0.6 / 6 m) when not None.
@@ -154,7 +154,7 @@ class PathlossConfig:
 
 @dataclass
 class ShadowingConfig:
-    """Log-normal shadowing: paper σ 10/10 dB and UMa decorrelation 37/50 m (dnet.md §3)."""
+    """Log-normal shadowing: paper σ 10/10 dB and UMa decorrelation 37/50 m (docs/wireless.md §3)."""
 
     enabled: bool = True
     sigma_los_db: float = 10.0
@@ -200,7 +200,7 @@ class SinrNormConfig:
 
 @dataclass
 class ExposureConfig:
-    """What the learner may see of the SINR map (design §1): full, k levels, or b×b block means."""
+    """What the learner may see of the SINR map (see docs/wireless.md): full, k levels, or b×b block means."""
 
     mode: str = "full"
     levels: int = 8
@@ -219,12 +219,12 @@ class ExposureConfig:
 
 @dataclass
 class WirelessConfig:
-    """D-Net parameters (dnet.md §7). `deployment=None` picks the map family's default.
+    """D-Net parameters (docs/wireless.md §7). `deployment=None` picks the map family's default.
 
     Attributes (beyond the nested groups):
         penetration_loss_db: extra loss per obstacle run crossed by the ray (ray-cast mode only);
-            makes shelves and walls cast coverage holes (dnet.md "Decisions").
-        raycast_step_cells: ray-marching step, ≤ 0.25 cell per dnet.md §6.1.
+            makes shelves and walls cast coverage holes (docs/wireless.md "Decisions").
+        raycast_step_cells: ray-marching step, ≤ 0.25 cell per docs/wireless.md.
         kappa_db: blackout threshold κ, a literal from the paper.
     """
 

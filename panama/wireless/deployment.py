@@ -1,4 +1,4 @@
-"""Default site layouts per map family, chosen so that the network matters (dnet.md "Decisions").
+"""Default site layouts per map family, chosen so that the network matters (docs/wireless.md "Decisions").
 
 All defaults are macro sites *outside* the map (35 m masts, 8° tilt): closer than ~100 m the
 vertical pattern sits on its SLA floor and every sector looks alike, so in-map sites give an

@@ -1,4 +1,4 @@
-"""What D-Net exposes of its SINR map (design §1 "buffer zone"): full, quantized, coarse."""
+"""What D-Net exposes of its SINR map (docs/wireless.md "buffer zone"): full, quantized, coarse."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The data-exposure boundary between D-Net and the rest of the system (design §1).
+"""The data-exposure boundary between D-Net and the rest of the system (see docs/wireless.md).
 
 Robots and the learner see the network only through a :class:`NetworkView`: a normalized SINR
 map and per-position link reports. Raw powers, sites and sectors stay inside D-Net, so another

@@ -1,10 +1,10 @@
-"""Noise, SINR→CQI→rate, normalised SINR and blackout (dnet.md §4 and §5)."""
+"""Noise, SINR→CQI→rate, normalised SINR and blackout (docs/wireless.md §4 and §5)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-# κ from the PANAMA paper, kept literal (no standard table gives it, dnet.md §5.3). With the Vienna
+# κ from the PANAMA paper, kept literal (no standard table gives it, docs/wireless.md). With the Vienna
 # table the rate is already 0 below −6.934 dB, so cells in [−8.47, −6.934) dB have zero rate but
 # are *not* blackout: the paper defines the two separately.
 KAPPA_DB = -8.47
@@ -26,7 +26,7 @@ CQI_THRESHOLDS_DB: dict[str, np.ndarray] = {
     ),
 }  # fmt: skip
 
-# TR 36.942 Annex A attenuated/truncated Shannon bound, downlink (recalled in dnet.md §4).
+# TR 36.942 Annex A attenuated/truncated Shannon bound, downlink (recalled in docs/wireless.md §4).
 SHANNON_ALPHA = 0.6
 SHANNON_SINR_MIN_DB = -10.0
 SHANNON_SE_MAX = 4.4

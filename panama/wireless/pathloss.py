@@ -1,4 +1,4 @@
-"""Basic path loss and LoS probability of the 3GPP/ITU scenarios in dnet.md §1 and §6.
+"""Basic path loss and LoS probability of the 3GPP/ITU scenarios in docs/wireless.md §1 and §6.
 
 Every model maps (d2D, hBS, hUT, fc, los) to PL_b in dB; shadowing is added elsewhere. Models are
 registered by name in `SCENARIOS` (the `pathloss.scenario` config switch), each with its LoS
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-C_LIGHT = 3.0e8  # m/s; the 3GPP breakpoint convention used by every test vector (dnet.md §10)
+C_LIGHT = 3.0e8  # m/s; the 3GPP breakpoint convention used by every test vector (docs/wireless.md)
 
 ArrayLike = np.ndarray | float
 
@@ -104,7 +104,7 @@ def _pl_36873_uma(
     return np.where(los, pl_los, np.maximum(pl_los, nlos))
 
 
-# --- ITU-R M.2135 SMa (dnet.md §10.2, the scenario the paper's macro numbers match) --------------
+# --- ITU-R M.2135 SMa (docs/wireless.md, the scenario the paper's macro numbers match) --------------
 def _pl_m2135_sma(
     d2d: np.ndarray,
     h_bs: float,

@@ -1,4 +1,4 @@
-"""Deterministic LoS on the occupancy grid by vectorised ray marching (dnet.md §6.1).
+"""Deterministic LoS on the occupancy grid by vectorised ray marching (docs/wireless.md).
 
 For every target cell the 2-D segment from the BS to the cell centre is clipped to the map box and
 sampled at ≤ `step_cells` spacing, all cells at once as a (P, K) array. A sample blocks when it lies

@@ -1,4 +1,4 @@
-"""Spatially correlated Gaussian fields by circulant embedding (dnet.md §3).
+"""Spatially correlated Gaussian fields by circulant embedding (docs/wireless.md §3).
 
 The field has covariance σ²·exp(−‖Δx‖/d_corr) exactly up to the clipping of the (tiny) negative
 eigenvalues of the embedding; one complex FFT gives two independent fields (real, imaginary part).

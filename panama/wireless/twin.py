@@ -64,7 +64,7 @@ def warn_validity(cfg: WirelessConfig) -> None:
         _WARNED.add(key)
         warnings.warn(
             f"path-loss scenario {name!r} is defined for hBS in [{lo:g}, {hi:g}] m; "
-            f"hBS = {cfg.h_bs_m:g} m is outside its validity (kept as configured, dnet.md §1.6)",
+            f"hBS = {cfg.h_bs_m:g} m is outside its validity (kept as configured, docs/wireless.md)",
             UserWarning,
             stacklevel=3,
         )

@@ -1,4 +1,4 @@
-"""Each reward term with exact values (design §2 table, RewardConfig defaults)."""
+"""Each reward term with exact values (docs/env.md table, RewardConfig defaults)."""
 
 from __future__ import annotations
 

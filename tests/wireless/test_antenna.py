@@ -1,4 +1,4 @@
-"""Sector antenna pattern against dnet.md §10.4 (exact to 1e-9)."""
+"""Sector antenna pattern against docs/wireless.md (exact to 1e-9)."""
 
 from __future__ import annotations
 

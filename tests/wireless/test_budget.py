@@ -1,4 +1,4 @@
-"""End-to-end link budget against dnet.md §10.7 (two tri-sector sites, no shadowing)."""
+"""End-to-end link budget against docs/wireless.md (two tri-sector sites, no shadowing)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Default deployments per map family make the network matter (dnet.md "Decisions")."""
+"""Default deployments per map family make the network matter (docs/wireless.md "Decisions")."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Noise, CQI, rate, normalisation and blackout against dnet.md §10.5–§10.6."""
+"""Noise, CQI, rate, normalisation and blackout against docs/wireless.md–§10.6."""
 
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ def test_cqi_threshold_values() -> None:
     assert CQI_THRESHOLDS_DB["vienna"][5] == 2.697
 
 
-# SINR, CQI vienna, SE, R [Mb/s], CQI community, R community, 36.942-A R, ŝ (dnet.md §10.6)
+# SINR, CQI vienna, SE, R [Mb/s], CQI community, R community, 36.942-A R, ŝ (docs/wireless.md)
 TABLE = [
     (-12.0, 0, 0.0, 0.0, 0, 0.0, 0.0, 0.0),
     (-8.47, 0, 0.0, 0.0, 0, 0.0, 1.151, 0.0382),

@@ -1,4 +1,4 @@
-"""Path loss and LoS probability against dnet.md §10.1–§10.3 (±0.01 dB)."""
+"""Path loss and LoS probability against docs/wireless.md–§10.3 (±0.01 dB)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from panama.wireless import pathloss as pl_mod
 FC = 2.0e9
 D2D = np.array([10.0, 50.0, 100.0, 300.0, 600.0, 1000.0])
 
-# dnet.md §10.2, hBS = 35 m, hUT = 1.5 m: (scenario, los) -> PL at D2D.
+# docs/wireless.md, hBS = 35 m, hUT = 1.5 m: (scenario, los) -> PL at D2D.
 TABLE_35M = {
     ("38901_umi", True): [70.836, 75.790, 80.906, 90.497, 99.079, 107.936],
     ("38901_umi", False): [83.300, 91.628, 100.227, 116.349, 126.905, 134.721],
@@ -23,7 +23,7 @@ TABLE_35M = {
     ("36873_uma", False): [75.552, 84.666, 94.077, 111.722, 123.274, 131.828],
 }
 
-# dnet.md §10.2 standard heights, d2D = 10 / 50 / 100 / 300: (scenario, hBS, los) -> PL.
+# docs/wireless.md standard heights, d2D = 10 / 50 / 100 / 300: (scenario, hBS, los) -> PL.
 TABLE_STANDARD = {
     ("38901_umi", 10.0, True): [61.900, 74.229, 80.453, 97.987],
     ("38901_umi", 10.0, False): [68.280, 89.004, 99.467, 116.260],
@@ -34,7 +34,7 @@ TABLE_STANDARD = {
     ("36873_uma", 25.0, False): [74.568, 87.666, 98.194, 116.439],
 }
 
-# dnet.md §10.3 InF/InH vs d3D (fc = 2 GHz): (scenario, los) -> PL at 10/50/100/300 m.
+# docs/wireless.md InF/InH vs d3D (fc = 2 GHz): (scenario, los) -> PL at 10/50/100/300 m.
 TABLE_INDOOR = {
     ("38901_inf_sl", True): [59.060, 74.087, 80.560, 90.818],
     ("38901_inf_sl", False): [64.521, 82.344, 90.021, 102.187],

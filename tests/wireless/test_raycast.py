@@ -1,4 +1,4 @@
-"""Ray-cast LoS on the grid against the toy case of dnet.md §10.7."""
+"""Ray-cast LoS on the grid against the toy case of docs/wireless.md."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Correlated shadowing by circulant embedding (dnet.md §3 and §8)."""
+"""Correlated shadowing by circulant embedding (docs/wireless.md §3 and §8)."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ def test_statistics_of_300_fields(dcorr: float) -> None:
     """300 seeded fields: lag correlation within ±0.05 of exp(−r/d), variance within ±10%.
 
     d is a few cells so that a 40×40 grid holds many correlation lengths (at d = 37 m the ensemble
-    of 300 nearly constant fields is too small for a ±10% variance check, dnet.md §3).
+    of 300 nearly constant fields is too small for a ±10% variance check, docs/wireless.md §3).
     """
     sigma, n = 10.0, 40
     rng = np.random.default_rng(1234)

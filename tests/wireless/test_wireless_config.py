@@ -1,4 +1,4 @@
-"""Config defaults (dnet.md §7) and validation of bad values."""
+"""Config defaults (docs/wireless.md §7) and validation of bad values."""
 
 from __future__ import annotations
 
