@@ -53,8 +53,8 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from panama.env import EnvConfig, PanamaEnv, keys, make_env
 from panama.env.types import EnvState
 from panama.maps import ACTION_DELTAS
+from panama.training.transitions import MASK  # (E, T) bool: the step exists
 
-MASK = "mask"  # (E, T) bool: the step exists (False on padding)
 AUTO = "auto"
 # "auto" planners: with the network off, PIBT+swap ordered by the env's own dynamic priorities
 # (pibt_swap_env): who yields in a demonstration is then what the observation shows (the

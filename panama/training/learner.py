@@ -18,7 +18,6 @@ from panama.models import ObservationShape, build_qnet, make_exploration, make_q
 from panama.training.buffer import update_priorities
 from panama.training.config import TrainConfig
 from panama.training.loss import QLoss, learn_step, make_optimizer
-from panama.training.precision import resolve_precision
 from panama.training.schedules import LinearSchedule
 
 
@@ -43,7 +42,6 @@ class Learner:
         )
         self.expert_bonus = demos.priority_bonus if demos.enabled else 0.0
         self.optimizer = make_optimizer(self.qnet.parameters(), cfg.optim, a.batch_size)
-        self.precision = resolve_precision(device, a.precision)
 
     @property
     def epsilon(self) -> float:

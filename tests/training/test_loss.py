@@ -137,6 +137,7 @@ def test_bf16_autocast_stays_close_to_fp32(make_batch):
     loss.precision = "bf16"
     bf16, _, _ = loss(items)
     assert bf16.dtype == torch.float32  # the loss itself stays fp32
+    assert not torch.equal(bf16, fp32)  # autocast really ran the network in bf16
     torch.testing.assert_close(bf16, fp32, rtol=0.05, atol=0.02)
 
 
