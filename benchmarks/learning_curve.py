@@ -18,8 +18,6 @@ writes the plot (default docs/img/learning_curve.png).
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import os
 import signal
 import subprocess
@@ -27,30 +25,9 @@ import sys
 import time
 from pathlib import Path
 
+from panama.training.run_summary import read_events, read_scalar, summarize
+
 REPO = Path(__file__).resolve().parents[1]
-
-
-def read_scalar(run: Path, name: str) -> list[tuple[float, float]]:
-    path = run / "csv" / "scalars" / f"{name}.csv"
-    if not path.is_file():
-        return []
-    with path.open() as f:
-        return [(float(step), float(value)) for step, value in csv.reader(f)]
-
-
-def read_events(run: Path) -> list[dict]:
-    """The run's events with ``wall_s`` counted over the whole run: a resumed process restarts
-    its clock at 0, so each ``resumed`` event adds the wall time reached before it."""
-    path = run / "events.jsonl"
-    events = [json.loads(line) for line in path.open()] if path.is_file() else []
-    offset = last = 0.0
-    for e in events:
-        if e["event"] == "resumed":
-            offset = last
-        if e["event"] != "graduated":  # graduation records carry the run's own total already
-            e["wall_s"] = e.get("wall_s", 0.0) + offset
-        last = e["wall_s"]
-    return events
 
 
 def train_for(
@@ -73,42 +50,6 @@ def train_for(
     if proc.poll() is None:
         proc.send_signal(signal.SIGTERM)  # graceful: the trainer checkpoints and stops workers
         proc.wait(timeout=120)
-
-
-def summarize(run: Path) -> list[dict]:
-    """One row per stage seen: graduation agent-steps/minutes, best and last greedy success."""
-    events = read_events(run)
-    starts = {e["stage"]: e for e in events if e["event"] == "stage_start"}
-    grads = {e["stage"]: e for e in events if e["event"] == "graduated"}
-    evals = read_scalar(run, "eval/success")
-    heldout = read_scalar(run, "eval/heldout_success")
-    stages = read_scalar(run, "eval/stage")
-    updates = read_scalar(run, "train/updates")
-    end = events[-1] if events else {"agent_steps": 0, "wall_s": 0.0}
-    rows = []
-    for k, start in sorted(starts.items()):
-        mine = [v for (s, v), (_, st) in zip(evals, stages, strict=False) if int(st) == k]
-        held = [v for (s, v), (_, st) in zip(heldout, stages, strict=False) if int(st) == k]
-        g = grads.get(k)
-        stop = g or end
-        before = grads[k - 1]["updates"] if k - 1 in grads else 0  # learning steps are cumulative
-        last_updates = g["updates"] if g else max(updates[-1][1] if updates else 0.0, before)
-        rows.append(
-            {
-                "stage": k,
-                "name": start.get("name", ""),
-                "graduated": g is not None,
-                "agent_steps": stop["agent_steps"] - start["agent_steps"],
-                "minutes": (stop["wall_s"] - start["wall_s"]) / 60.0,
-                "updates": int(last_updates - before),
-                "best": max(mine, default=float("nan")),
-                "last": mine[-1] if mine else float("nan"),
-                "heldout_best": max(held, default=float("nan")),
-                "heldout_at_graduation": held[-1] if (g and held) else float("nan"),
-                "evals": len(mine),
-            }
-        )
-    return rows
 
 
 def plot(run: Path, out: Path, threshold: float = 0.9, title: str = "") -> None:

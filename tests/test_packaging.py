@@ -63,3 +63,10 @@ def test_default_config_composes_from_the_wheel(wheel: Path, tmp_path: Path):
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "seed:" in proc.stdout
+
+
+def test_wheel_ships_every_pretrained_policy(wheel: Path):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    folder = REPO / "panama" / "pretrained"
+    expected = {f"panama/pretrained/{p.name}" for p in folder.iterdir() if p.suffix in (".pt", ".json")}
+    assert expected <= names, f"missing from wheel: {sorted(expected - names)}"

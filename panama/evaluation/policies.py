@@ -1,4 +1,8 @@
-"""What a ``policies=`` entry means: a planner from the registry, ``random``, or a checkpoint.
+"""What a ``policies=`` entry means: a planner, ``random``, a shipped policy or a checkpoint.
+
+A shipped policy's name (``panama``, ``panama_net``: see :mod:`panama.pretrained`) or a
+checkpoint may carry the suffix ``_cs`` (``panama_cs``, ``runs/x/last.pt_cs``): the same
+network with its joint moves settled by CS-PIBT (:mod:`panama.models.shield`).
 
 Each kind has a runner with the same signature, ``run(policy, instances, settings) ->
 list[Outcome]``, registered in ``POLICY_RUNNERS`` (planners run one instance at a time; env-based
@@ -16,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from panama import pretrained
 from panama.evaluation.baselines import available_planners, get_planner
 from panama.evaluation.instances import Instance
 from panama.evaluation.links import sinr_map
@@ -23,6 +28,7 @@ from panama.evaluation.links import sinr_map
 RANDOM = "random"
 CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt")
 CHECKPOINT_IN_RUN_DIR = "last.pt"  # a training run dir names its latest checkpoint so
+SHIELD_SUFFIX = "_cs"  # CS-PIBT over the network's action ranking
 
 
 @dataclass(frozen=True)
@@ -31,7 +37,8 @@ class PolicySpec:
 
     Attributes:
         name: the ``policy`` column (baseline name or checkpoint file stem).
-        kind: ``"planner"``, ``"random"`` or ``"checkpoint"`` (a key of ``POLICY_RUNNERS``).
+        kind: ``"planner"``, ``"random"``, ``"checkpoint"`` or ``"shielded"`` (a checkpoint run
+            through CS-PIBT); a key of ``POLICY_RUNNERS``.
         target: the planner's registry name or the checkpoint path.
     """
 
@@ -90,6 +97,15 @@ def resolve_policy(entry: str) -> PolicySpec:
         return PolicySpec(RANDOM, "random", RANDOM)
     if entry in available_planners():
         return PolicySpec(entry, "planner", entry)
+    if pretrained.is_pretrained(entry):
+        return PolicySpec(entry, "checkpoint", str(pretrained.weights_path(entry)))
+    if entry.endswith(SHIELD_SUFFIX) and len(entry) > len(SHIELD_SUFFIX):
+        try:
+            base = resolve_policy(entry.removesuffix(SHIELD_SUFFIX))
+        except ValueError:
+            base = None
+        if base is not None and base.kind == "checkpoint":
+            return PolicySpec(base.name + SHIELD_SUFFIX, "shielded", base.target)
     path = Path(entry).expanduser()
     if path.is_dir() and (path / CHECKPOINT_IN_RUN_DIR).is_file():  # a training run dir
         return PolicySpec(path.resolve().name, "checkpoint", str(path.resolve()))
@@ -97,8 +113,12 @@ def resolve_policy(entry: str) -> PolicySpec:
         if not path.is_file():
             raise ValueError(f"checkpoint {path} does not exist")
         return PolicySpec(_checkpoint_name(path), "checkpoint", str(path.resolve()))
-    known = ", ".join([*available_planners(), RANDOM])
-    raise ValueError(f"unknown policy {entry!r}: expected one of {known} or a checkpoint path")
+    shipped = [name + suffix for name in pretrained.available() for suffix in ("", SHIELD_SUFFIX)]
+    known = ", ".join([*available_planners(), RANDOM, *shipped])
+    raise ValueError(
+        f"unknown policy {entry!r}: expected one of {known}, or a checkpoint path (optionally "
+        f"with {SHIELD_SUFFIX!r} appended)"
+    )
 
 
 def resolve_policies(entries: Sequence[str]) -> list[PolicySpec]:
@@ -180,6 +200,7 @@ POLICY_RUNNERS: dict[str, PolicyRunner] = {
     "planner": run_planner,
     "random": _run_env_policy,
     "checkpoint": _run_env_policy,
+    "shielded": _run_env_policy,
 }
 
 __all__ = [

@@ -23,6 +23,7 @@ from panama.env import EnvConfig, FixedInstances, PanamaEnv, keys
 from panama.evaluation.instances import Instance
 from panama.evaluation.policies import Outcome, PolicySpec, Settings
 from panama.maps import GridMap
+from panama.models.shield import CSPIBTShield
 
 Policy = Callable[[Any], Any]  # TensorDict with observations -> TensorDict with ("agents","action")
 
@@ -125,13 +126,16 @@ def rollout(
 def run_env_policy(
     spec: PolicySpec, instances: Sequence[Instance], settings: Settings
 ) -> list[Outcome]:
-    """Roll out ``spec`` (``random`` or a checkpoint) on a batch of same-map, same-N instances."""
-    if spec.kind == "checkpoint":
+    """Roll out ``spec`` (``random``, a checkpoint, a shielded checkpoint) on a batch of
+    same-map, same-N instances."""
+    if spec.kind in ("checkpoint", "shielded"):
         policy, base = load_checkpoint(spec.target, settings.device)
     else:
         policy, base = RandomPolicy(settings.seed), EnvConfig()
     try:
         env = make_env(base, instances, settings)
+        if spec.kind == "shielded":
+            policy = CSPIBTShield(policy, env)
         paths, wall = rollout(env, policy, instances, settings.seed)
     except Exception as exc:  # a crashing policy fails its instances, not the run
         msg = f"{type(exc).__name__}: {exc}"

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from tensordict.nn import TensorDictSequential
 
+from panama import pretrained
 from panama.env import EnvConfig
 from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_policy
 
@@ -74,13 +75,19 @@ def save_atomic(payload: dict[str, Any], path: Path) -> Path:
 
 
 def find_checkpoint(path: str | Path) -> Path:
-    """A checkpoint file, or ``last.pt`` inside a run dir (searched one level down for multirun)."""
+    """A checkpoint file, ``last.pt`` inside a run dir, or a shipped policy's name (``panama``)."""
     p = Path(path).expanduser()
     if p.is_file():
         return p
     if (p / LAST).is_file():
         return p / LAST
-    raise FileNotFoundError(f"no checkpoint at {p} (expected a .pt file or a dir with {LAST})")
+    if not p.exists() and pretrained.is_pretrained(str(path)):
+        return pretrained.weights_path(str(path))
+    shipped = ", ".join(pretrained.available()) or "none"
+    raise FileNotFoundError(
+        f"no checkpoint at {p} (expected a .pt file, a dir with {LAST}, or a shipped policy: "
+        f"{shipped})"
+    )
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:

@@ -1,0 +1,82 @@
+"""Shielded execution: a Q-value policy whose joint move is settled by CS-PIBT.
+
+A greedy one-step policy deadlocks in congestion (two agents each waiting for the other). The
+shield keeps what the network learned, the order of each agent's five actions by Q-value
+(network-aware Q-values thus keep steering toward good coverage), but lets PIBT's priority
+inheritance decide who moves where (:mod:`panama.mapf.cs_pibt`). The moves it returns have no
+conflict, so the env executes them as they are.
+
+Usage (any PanamaEnv, any Q-value policy that writes ``("agents", "action_value")``)::
+
+    policy, env_cfg = load_policy("panama")
+    env = PanamaEnv(env_cfg, batch_size=[8])
+    shielded = CSPIBTShield(policy, env)
+    rollout = env.rollout(env_cfg.max_steps, shielded)
+
+The shield keeps PIBT's per-agent priorities between calls and starts them afresh for every
+env row at step 0 of its episode, so it must be called exactly once per env step.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+
+from panama.env import keys as K
+from panama.env.conflicts import bumped_targets
+from panama.mapf.cs_pibt import cs_pibt_batch, initial_priority, update_priority
+from panama.maps.grid import ACTION_DELTAS
+from panama.models.policy import ACTION_VALUE
+
+
+class CSPIBTShield:
+    """Wrap ``policy`` (observations -> Q-values) so that ``env``'s agents move by CS-PIBT.
+
+    Args:
+        policy: TensorDict module writing ``("agents", "action_value")`` of shape (*B, N, 5).
+        env: the PanamaEnv the policy acts in (its state gives cells, goals and distances).
+    """
+
+    def __init__(self, policy: Any, env: Any) -> None:
+        self.policy = policy
+        self.env = env
+        self._priority: np.ndarray | None = None  # (B, N) float64
+        dr, dc = ACTION_DELTAS[:, 0], ACTION_DELTAS[:, 1]
+        self._delta_to_action = {int(r * env.width + c): a for a, (r, c) in enumerate(zip(dr, dc, strict=True))}
+
+    def _priorities(self, state: Any) -> np.ndarray:
+        d = state.d.cpu().numpy()  # (B, N) distance to goal now
+        start = (state.t == 0).cpu().numpy()  # (B,) rows at the first step of an episode
+        num_cells = self.env.height * self.env.width
+        fresh = initial_priority(d, num_cells, state.tiebreak.cpu().numpy())
+        if self._priority is None or self._priority.shape != d.shape:
+            self._priority = fresh
+        else:
+            self._priority = update_priority(self._priority, d == 0)
+            self._priority[start] = fresh[start]
+        return self._priority
+
+    def __call__(self, td: Any) -> Any:
+        td = self.policy(td)
+        state = self.env.state
+        b, n = state.cell.shape
+        q = td.get(ACTION_VALUE).reshape(b, n, -1).float()  # (B, N, 5)
+        ranking = torch.argsort(q, dim=-1, descending=True, stable=True)  # (B, N, 5)
+        targets = torch.stack(
+            [bumped_targets(state.cell, torch.full_like(state.cell, a), state.free, self.env.width)
+             for a in range(q.shape[-1])], -1)  # (B, N, 5) flat target per action
+        ranked = torch.gather(targets, -1, ranking).cpu().numpy()
+        cell = state.cell.cpu().numpy()
+        nxt = cs_pibt_batch(cell, ranked, self._priorities(state), self.env.height * self.env.width)
+        delta = nxt - cell  # (B, N): 0, -W, +W, -1, +1
+        action = np.zeros_like(delta)
+        for d, a in self._delta_to_action.items():
+            action[delta == d] = a
+        shape = td.get(K.ACTION).shape
+        td.set(K.ACTION, torch.as_tensor(action, device=td.device).reshape(shape))
+        return td
+
+
+__all__ = ["CSPIBTShield"]

@@ -1,0 +1,89 @@
+"""Turn a finished training run into a shipped policy: ``<name>.pt`` plus its ``<name>.json``.
+
+    python -m panama.pretrained.ship /work/runs/full-2 --name panama
+
+Takes the checkpoint of the last graduated stage (``stage<k>.pt``; ``--checkpoint`` picks
+another), keeps only what ``load_policy`` reads (weights, model and env config: ~0.7 MB, no
+optimizer, target network or replay), and writes beside it a record of how it was made: the
+resolved training config, the git revision and one row per curriculum stage (agent-steps,
+learning steps, minutes, best greedy success on the stage's evaluation and on held-out
+MovingAI-style instances). Both files are written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from panama.pretrained import CARD_SUFFIX, PRETRAINED_DIR, WEIGHTS_SUFFIX
+from panama.training.checkpoint import load_checkpoint, save_atomic
+from panama.training.run_summary import summarize
+
+POLICY_KEYS = ("format", "model_config", "env_config", "model")
+
+
+def final_checkpoint(run: Path) -> Path:
+    """``stage<k>.pt`` of the highest graduated stage k; FileNotFoundError when none exists."""
+    stages = sorted(run.glob("stage*.pt"), key=lambda p: int(p.stem.removeprefix("stage")))
+    if not stages:
+        raise FileNotFoundError(f"{run} has no stage<k>.pt: no stage graduated in this run")
+    return stages[-1]
+
+
+def policy_payload(checkpoint: Path) -> dict[str, Any]:
+    """The part of a checkpoint a policy needs (what ``load_policy`` reads)."""
+    payload = load_checkpoint(checkpoint)
+    missing = [k for k in POLICY_KEYS if k not in payload]
+    if missing:
+        raise ValueError(f"{checkpoint}: not a policy checkpoint, missing {missing}")
+    return {k: payload[k] for k in POLICY_KEYS}
+
+
+def make_card(run: Path, checkpoint: Path) -> dict[str, Any]:
+    """How the policy was made: config text, git revision, the per-stage table."""
+    revision = run / "git_revision.txt"
+    config = run / "config.yaml"
+    return {
+        "source_checkpoint": checkpoint.name,
+        "git_revision": revision.read_text().strip() if revision.is_file() else "unknown",
+        "config": config.read_text() if config.is_file() else "",
+        "stages": summarize(run),
+    }
+
+
+def _write_text_atomic(text: str, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def ship(
+    run: Path, name: str, dest: Path = PRETRAINED_DIR, checkpoint: Path | None = None
+) -> tuple[Path, Path]:
+    """Write ``dest/<name>.pt`` and ``dest/<name>.json`` from the run dir ``run``."""
+    if not name.isidentifier():
+        raise ValueError(f"policy name {name!r} must be a Python identifier (e.g. panama_net)")
+    checkpoint = checkpoint or final_checkpoint(run)
+    weights = save_atomic(policy_payload(checkpoint), dest / f"{name}{WEIGHTS_SUFFIX}")
+    card_path = dest / f"{name}{CARD_SUFFIX}"
+    _write_text_atomic(json.dumps(make_card(run, checkpoint), indent=1, default=float), card_path)
+    return weights, card_path
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("run", type=Path, help="training run dir")
+    ap.add_argument("--name", required=True, help="the policy's name, e.g. panama or panama_net")
+    ap.add_argument("--checkpoint", type=Path, default=None, help="default: last stage<k>.pt")
+    ap.add_argument("--dest", type=Path, default=PRETRAINED_DIR)
+    args = ap.parse_args()
+    weights, card_path = ship(args.run, args.name, args.dest, args.checkpoint)
+    size = weights.stat().st_size / 2**20
+    print(f"wrote {weights} ({size:.2f} MiB) and {card_path}")
+
+
+if __name__ == "__main__":
+    main()

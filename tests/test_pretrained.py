@@ -1,0 +1,99 @@
+"""Shipped policies: the registry, shipping a run dir, and every shipped file solving an instance."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from panama import pretrained
+from panama.env import EnvConfig
+from panama.models import QNetConfig, build_qnet
+from panama.pretrained.ship import POLICY_KEYS, final_checkpoint, ship
+from panama.training import load_policy
+from panama.training.checkpoint import find_checkpoint, model_payload, observation_shape
+
+ENV = EnvConfig(map="empty-8-8", num_agents=2, fov_radius=3)
+
+
+def _checkpoint(path: Path, seed: int) -> None:
+    torch.manual_seed(seed)
+    qnet = build_qnet(QNetConfig(), observation_shape(ENV))
+    payload = {**model_payload(QNetConfig(), ENV), "model": qnet.state_dict(),
+               "optimizer": {"lr": torch.tensor(1e-4)}, "state": {"agent_steps": 7}}
+    torch.save(payload, path)
+
+
+def _run_dir(tmp_path: Path) -> Path:
+    run = tmp_path / "run"
+    run.mkdir()
+    for k in (0, 1, 10):  # stage10 sorts after stage1 by number, not by text
+        _checkpoint(run / f"stage{k}.pt", seed=k)
+    (run / "config.yaml").write_text("seed: 0\n")
+    (run / "git_revision.txt").write_text("abc123\n")
+    events = [
+        {"event": "stage_start", "agent_steps": 0, "wall_s": 0.0, "stage": 0, "name": "S0"},
+        {"event": "graduated", "agent_steps": 400, "wall_s": 120.0, "stage": 0, "name": "S0",
+         "success": 0.93, "heldout_success": 0.9, "updates": 50},
+        {"event": "stage_start", "agent_steps": 400, "wall_s": 121.0, "stage": 1, "name": "S1"},
+    ]
+    (run / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in events))
+    return run
+
+
+def test_empty_registry_names_what_is_shipped(tmp_path: Path):
+    assert pretrained.available(tmp_path) == []
+    with pytest.raises(KeyError, match="shipped: none"):
+        pretrained.weights_path("panama", tmp_path)
+    (tmp_path / "lonely.pt").write_bytes(b"")  # weights without a card do not count
+    assert pretrained.available(tmp_path) == []
+
+
+def test_ship_writes_a_policy_file_and_its_card(tmp_path: Path):
+    run = _run_dir(tmp_path)
+    assert final_checkpoint(run).name == "stage10.pt"
+    weights, card_path = ship(run, "mine", dest=tmp_path)
+    assert pretrained.available(tmp_path) == ["mine"]
+    payload = torch.load(weights, weights_only=True)
+    assert sorted(payload) == sorted(POLICY_KEYS)  # no optimizer, no training state
+    reference = torch.load(run / "stage10.pt", weights_only=True)["model"]
+    for key, value in reference.items():
+        assert torch.equal(payload["model"][key], value)
+    card = pretrained.card("mine", tmp_path)
+    assert card["git_revision"] == "abc123" and card["config"] == "seed: 0\n"
+    assert card["source_checkpoint"] == "stage10.pt"
+    s0, s1 = card["stages"]
+    assert (s0["graduated"], s0["agent_steps"], s0["minutes"], s0["updates"]) == (True, 400, 2.0, 50)
+    assert (s1["graduated"], s1["name"]) == (False, "S1")
+    policy, env_cfg = load_policy(weights)
+    assert env_cfg == ENV
+    with pytest.raises(ValueError, match="identifier"):
+        ship(run, "no-dashes", dest=tmp_path)
+
+
+def test_unknown_checkpoint_lists_the_shipped_policies():
+    with pytest.raises(FileNotFoundError, match="shipped policy"):
+        find_checkpoint("/no/such/run")
+
+
+@pytest.mark.parametrize("name", pretrained.available())
+def test_each_shipped_policy_solves_a_small_instance(name: str):
+    from panama.evaluation.instances import Instance
+    from panama.evaluation.policies import Settings, resolve_policy
+    from panama.evaluation.rollout import run_env_policy
+
+    card = pretrained.card(name)
+    assert card["git_revision"] and card["stages"], "a shipped policy records how it was made"
+    assert (pretrained.PRETRAINED_DIR / f"{name}.pt").stat().st_size <= 5 * 2**20
+    # two agents crossing an open 8x8 room: any working policy solves it near-optimally
+    inst = Instance("empty-8-8", "empty-8-8", 0, "cross", np.array([[0, 0], [7, 7]]),
+                    np.array([[7, 7], [0, 0]]))
+    settings = Settings(max_steps=64, time_limit_s=1.0, seed=0, network=False)
+    for entry in (name, f"{name}_cs"):
+        (out,) = run_env_policy(resolve_policy(entry), [inst], settings)
+        assert not out.error, out.error
+        np.testing.assert_array_equal(out.paths[-1], inst.goals)
+        assert len(out.paths) - 1 <= 14 + 6  # 14 = the shortest path; a few steps of detour
