@@ -20,13 +20,13 @@ import os
 import sys
 from pathlib import Path
 
-from panama.evaluation.checker import makespan, sum_of_costs, sum_of_loss, validate_solution
-from panama.evaluation.independent import plan_independent
-from panama.evaluation.lacam import plan_lacam
-from panama.evaluation.lacam import warmup as warm_lacam
 from panama.evaluation.links import sinr_map
-from panama.evaluation.pibt import plan_pibt
-from panama.evaluation.pibt import warmup as warm_pibt
+from panama.mapf.checker import makespan, sum_of_costs, sum_of_loss, validate_solution
+from panama.mapf.independent import plan_independent
+from panama.mapf.lacam import plan_lacam
+from panama.mapf.lacam import warmup as warm_lacam
+from panama.mapf.pibt import plan_pibt
+from panama.mapf.pibt import warmup as warm_pibt
 from panama.maps import load_map, load_scenario
 
 MOVINGAI = Path(

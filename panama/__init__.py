@@ -2,6 +2,8 @@
 
 The package is layered so dependencies point one way:
 maps -> planning -> wireless -> env -> models -> training -> evaluation.
+The classical MAPF planners and the solution checker (``mapf``) need only maps and planning;
+training (demonstrations) and evaluation (baselines) use them.
 Importing ``panama`` itself stays cheap; import the sub-package you need.
 """
 

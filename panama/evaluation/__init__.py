@@ -1,9 +1,10 @@
-"""Evaluation: classical MAPF baselines (PIBT, LaCAM*, independent paths), checker, metrics,
-and the evaluation runner.
+"""Evaluation: run policies (planners, random, checkpoints) on instances, check every solution,
+and write results, summaries, plots and animations.
 
-Importing this package is cheap: the numba-backed planners load on first use, either through
-the registry (``get_planner("lacam")``) or as attributes (``panama.evaluation.plan_lacam``), and
-so do the runner's entry points (``run_evaluation``, ``EvalConfig``, ``load_paths``, ...).
+The planners, the checker and the paths file live in :mod:`panama.mapf`; their names are
+re-exported here for compatibility. Importing this package is cheap: the numba-backed planners
+and the runner's entry points (``run_evaluation``, ``EvalConfig``, ``summarize``, ...) load on
+first use.
 """
 
 from __future__ import annotations
@@ -11,20 +12,22 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from panama.evaluation.baselines import (
+from panama.mapf import (
     Planner,
     PlanResult,
-    available_planners,
-    get_planner,
-    plan,
-    register_planner,
-)
-from panama.evaluation.checker import (
+    SavedSolution,
     ValidationReport,
     Violation,
     agent_costs,
+    available_planners,
+    get_planner,
     isr,
+    load_paths,
     makespan,
+    plan,
+    recheck,
+    register_planner,
+    save_paths,
     success,
     sum_of_costs,
     sum_of_loss,
@@ -33,36 +36,33 @@ from panama.evaluation.checker import (
 
 if TYPE_CHECKING:  # what __getattr__ loads on first use, for type checkers and IDEs
     from panama.evaluation.config import EvalConfig
-    from panama.evaluation.independent import count_conflicts, plan_independent
-    from panama.evaluation.lacam import plan_lacam, plan_lacam_net
-    from panama.evaluation.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap
     from panama.evaluation.reports import read_csv, summarize
-    from panama.evaluation.runner import EvalRun, run_evaluation
-    from panama.evaluation.solutions import SavedSolution, load_paths, recheck, save_paths
+    from panama.evaluation.runner import run_evaluation
+    from panama.evaluation.types import EvalRun
+    from panama.mapf.independent import count_conflicts, plan_independent
+    from panama.mapf.lacam import plan_lacam, plan_lacam_net
+    from panama.mapf.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap
 
-_LAZY = {
-    "plan_pibt": "panama.evaluation.pibt",
-    "plan_pibt_net": "panama.evaluation.pibt",
-    "plan_pibt_swap": "panama.evaluation.pibt",
-    "plan_lacam": "panama.evaluation.lacam",
-    "plan_lacam_net": "panama.evaluation.lacam",
-    "plan_independent": "panama.evaluation.independent",
-    "count_conflicts": "panama.evaluation.independent",
+# name -> module, imported on first access (numba kernels, the runner's dependencies).
+_ON_FIRST_USE = {
+    "plan_pibt": "panama.mapf.pibt",
+    "plan_pibt_net": "panama.mapf.pibt",
+    "plan_pibt_swap": "panama.mapf.pibt",
+    "plan_lacam": "panama.mapf.lacam",
+    "plan_lacam_net": "panama.mapf.lacam",
+    "plan_independent": "panama.mapf.independent",
+    "count_conflicts": "panama.mapf.independent",
     "EvalConfig": "panama.evaluation.config",
-    "EvalRun": "panama.evaluation.runner",
+    "EvalRun": "panama.evaluation.types",
     "run_evaluation": "panama.evaluation.runner",
-    "SavedSolution": "panama.evaluation.solutions",
-    "load_paths": "panama.evaluation.solutions",
-    "save_paths": "panama.evaluation.solutions",
-    "recheck": "panama.evaluation.solutions",
     "read_csv": "panama.evaluation.reports",
     "summarize": "panama.evaluation.reports",
 }
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
+    if name in _ON_FIRST_USE:
+        return getattr(importlib.import_module(_ON_FIRST_USE[name]), name)
     raise AttributeError(f"module 'panama.evaluation' has no attribute {name!r}")
 
 

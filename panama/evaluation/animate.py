@@ -10,17 +10,17 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from panama.evaluation.config import EvalConfig
 from panama.evaluation.links import kappa_db, sinr_db_map
-from panama.evaluation.solutions import SavedSolution
+from panama.evaluation.policies import resolve_policies
+from panama.evaluation.types import EvalRun
+from panama.mapf.types import SavedSolution
 from panama.planning import distance_fields, next_cells
-
-if TYPE_CHECKING:
-    from panama.evaluation.config import EvalConfig
-    from panama.evaluation.runner import EvalRun
+from panama.viz.animation import future_cells, render_gif
+from panama.viz.heatmap import plot_episode
 
 INTENTION_STEPS = 5  # m, the communicated steps of docs/env.md
 
@@ -60,9 +60,6 @@ def animate_solution(
     title: str = "",
 ) -> dict[str, Path]:
     """GIF of ``sol`` (plus a PNG of its trajectories on the SINR heat map)."""
-    from panama.viz.animation import future_cells, render_gif
-    from panama.viz.heatmap import plot_episode
-
     grid = sol.grid()
     sinr = sinr_db_map(grid, wireless_seed)
     if kind == "planner":
@@ -91,8 +88,6 @@ def animate_run(
     run: EvalRun, cfg: EvalConfig, out_dir: Path, kinds: Sequence[tuple[str, str]] | None = None
 ) -> dict[str, Path]:
     """Render the chosen solutions of ``run`` into ``out_dir``; returns {name: file}."""
-    from panama.evaluation.policies import resolve_policies
-
     if kinds is None:
         kinds = [(spec.name, spec.kind) for spec in resolve_policies(cfg.policies)]
     kind_of = dict(kinds)

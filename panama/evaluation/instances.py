@@ -6,7 +6,6 @@ rebuilt, cached, in each worker process), so it can go into a job spec for a spa
 
 from __future__ import annotations
 
-import functools
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -17,9 +16,9 @@ import numpy as np
 from panama.maps import (
     GridMap,
     Scenario,
+    cached_map,
     find_map_for,
     load_scenario,
-    make_map,
     sample_instance,
 )
 from panama.maps.grid import as_blocked
@@ -55,13 +54,7 @@ class Instance:
         return f"{self.scenario}/n{self.num_agents}"
 
     def grid(self) -> GridMap:
-        return load_grid(self.map_source, self.map_seed)
-
-
-@functools.lru_cache(maxsize=64)
-def load_grid(source: str, seed: int = 0) -> GridMap:
-    """``make_map(source, seed)``, cached per process (maps are immutable)."""
-    return make_map(source, seed=seed)
+        return cached_map(self.map_source, self.map_seed)
 
 
 def _natural_key(path: Path) -> tuple[object, ...]:
@@ -122,7 +115,7 @@ def scenario_instances(
             continue
         per_map[scen.map_name] = per_map.get(scen.map_name, 0) + 1
         grid_path = _map_for(scen_path, scen, map_path)
-        grid = load_grid(str(grid_path))
+        grid = cached_map(str(grid_path))
         scen.check_against(grid)
         loaded.append((scen_path, scen, grid_path, grid))
     out: list[Instance] = []
@@ -156,7 +149,7 @@ def generated_instances(
     name = Path(family).stem if family.endswith(".map") else family
     for n in agents:
         for k in range(count):
-            grid = load_grid(family, seed + k)
+            grid = cached_map(family, seed + k)
             rng = np.random.default_rng([seed, k, n])
             starts, goals = sample_instance(grid, n, rng, swap_fraction=swap_fraction)
             out.append(Instance(name, family, seed + k, f"{name}-gen-{seed + k}", starts, goals))
@@ -173,6 +166,5 @@ __all__ = [
     "blocked_of",
     "find_scenarios",
     "generated_instances",
-    "load_grid",
     "scenario_instances",
 ]

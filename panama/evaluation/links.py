@@ -9,30 +9,14 @@ from __future__ import annotations
 
 import functools
 import logging
-import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from panama.evaluation.checker import agent_costs
+from panama.evaluation.types import LinkStats
+from panama.mapf.checker import agent_costs
 from panama.maps import GridMap
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class LinkStats:
-    """Link quality along a solution: agent i at steps t = 0..cost_i (see ``link_stats``).
-
-    Attributes:
-        mean_sinr_db: mean serving SINR [dB].
-        min_sinr_db: worst SINR any agent saw [dB].
-        blackout_steps: agent-steps with SINR below kappa (D-Net's blackout flag).
-    """
-
-    mean_sinr_db: float = math.nan
-    min_sinr_db: float = math.nan
-    blackout_steps: float = math.nan
 
 
 @functools.lru_cache(maxsize=16)
@@ -112,4 +96,4 @@ def kappa_db() -> float:
         return -8.47
 
 
-__all__ = ["LinkStats", "kappa_db", "link_stats", "network_for", "sinr_db_map", "sinr_map"]
+__all__ = ["kappa_db", "link_stats", "network_for", "sinr_db_map", "sinr_map"]

@@ -1,4 +1,5 @@
-"""Per-instance result rows: every solution is re-checked by the independent checker.
+"""Per-instance result rows (:class:`~panama.evaluation.types.ResultRow`): every solution is
+re-checked by the independent checker.
 
 A row's ``solved`` is strict: the paths end with every agent on its goal, obey every MAPF rule
 (``validate_solution``) and fit in ``max_steps``. ``reached`` only says the paths end on the goals,
@@ -10,53 +11,17 @@ are the real costs, for the lower bound they are its bound.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
-from panama.evaluation.checker import agent_costs, isr, validate_solution
-from panama.evaluation.links import LinkStats
+from panama.evaluation.types import LinkStats, ResultRow
+from panama.mapf.checker import agent_costs, isr, validate_solution
 from panama.maps import GridMap
 
 # Planners whose solutions are allowed to conflict (a bound, not a solver): their invalid
 # solutions are expected, so they are counted but not warned about one by one.
 LOWER_BOUND_POLICIES = frozenset({"independent"})
-
-
-@dataclass
-class ResultRow:
-    """One CSV row (column order = field order)."""
-
-    map: str
-    scenario: str
-    agents: int
-    policy: str
-    network: bool
-    seed: int
-    solved: bool
-    valid: bool
-    reached: bool
-    makespan: float
-    sum_of_costs: float
-    isr: float
-    steps: int  # T, the horizon of the returned paths
-    soc_lower_bound: int  # sum of single-agent shortest distances
-    wall_s: float
-    step_wall_s: float
-    first_solution_s: float
-    mean_sinr_db: float
-    min_sinr_db: float
-    blackout_steps: float
-    violations: int
-    error: str
-    instance: str
-
-    @classmethod
-    def columns(cls) -> list[str]:
-        return [f.name for f in fields(cls)]
-
-    def as_dict(self) -> dict[str, object]:
-        return asdict(self)
 
 
 @dataclass(frozen=True)
@@ -130,4 +95,4 @@ def make_row(
     )
 
 
-__all__ = ["LOWER_BOUND_POLICIES", "ResultRow", "Verdict", "check", "make_row"]
+__all__ = ["LOWER_BOUND_POLICIES", "Verdict", "check", "make_row"]

@@ -11,69 +11,18 @@ import math
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from panama.evaluation.baselines import available_planners, get_planner
 from panama.evaluation.instances import Instance
 from panama.evaluation.links import sinr_map
+from panama.evaluation.types import Outcome, PolicySpec, Settings
+from panama.mapf.registry import available_planners, get_planner
 
 RANDOM = "random"
 CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt")
 CHECKPOINT_IN_RUN_DIR = "last.pt"  # a training run dir names its latest checkpoint so
-
-
-@dataclass(frozen=True)
-class PolicySpec:
-    """A resolved policy.
-
-    Attributes:
-        name: the ``policy`` column (baseline name or checkpoint file stem).
-        kind: ``"planner"``, ``"random"`` or ``"checkpoint"`` (a key of ``POLICY_RUNNERS``).
-        target: the planner's registry name or the checkpoint path.
-    """
-
-    name: str
-    kind: str
-    target: str
-
-    @property
-    def batched(self) -> bool:
-        """Env-based policies roll out several instances per env."""
-        return self.kind != "planner"
-
-
-@dataclass(frozen=True)
-class Settings:
-    """Run-wide knobs a policy runner needs (picklable)."""
-
-    max_steps: int
-    time_limit_s: float
-    seed: int
-    network: bool
-    wireless_seed: int = 0
-    device: str = "cpu"
-
-
-@dataclass
-class Outcome:
-    """What a policy produced for one instance (before checking).
-
-    Attributes:
-        paths: (T+1, N, 2) int64 (row, col).
-        wall_s: seconds spent solving this instance (batched rollouts: batch time / batch size).
-        first_solution_s: planners' time to a first solution (NaN/None otherwise).
-        error: a crash or refusal, empty when the policy ran.
-        info: extras (e.g. the planner's own ``solved`` claim).
-    """
-
-    paths: np.ndarray
-    wall_s: float
-    first_solution_s: float | None = None
-    error: str = ""
-    info: dict[str, object] = field(default_factory=dict)
 
 
 def _checkpoint_name(path: Path) -> str:
@@ -170,7 +119,7 @@ def run_planner(
 def _run_env_policy(
     spec: PolicySpec, instances: Sequence[Instance], settings: Settings
 ) -> list[Outcome]:
-    from panama.evaluation.rollout import run_env_policy  # torch + env only when needed
+    from panama.evaluation.rollout import run_env_policy  # torch and the env only when needed
 
     return run_env_policy(spec, instances, settings)
 
@@ -185,9 +134,7 @@ POLICY_RUNNERS: dict[str, PolicyRunner] = {
 __all__ = [
     "POLICY_RUNNERS",
     "RANDOM",
-    "Outcome",
-    "PolicySpec",
-    "Settings",
     "resolve_policies",
     "resolve_policy",
+    "run_planner",
 ]

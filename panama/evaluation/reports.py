@@ -15,16 +15,15 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from panama.evaluation.metrics import LOWER_BOUND_POLICIES, ResultRow
-from panama.evaluation.solutions import save_paths
-
-if TYPE_CHECKING:
-    from panama.evaluation.config import EvalConfig
-    from panama.evaluation.runner import EvalRun
+from panama.evaluation.animate import animate_run
+from panama.evaluation.config import EvalConfig
+from panama.evaluation.metrics import LOWER_BOUND_POLICIES
+from panama.evaluation.types import EvalRun, ResultRow
+from panama.mapf.solutions import save_paths
+from panama.viz.plots import plot_results
 
 log = logging.getLogger(__name__)
 
@@ -168,12 +167,8 @@ def write_outputs(run: EvalRun, cfg: EvalConfig, out_dir: Path, *, verdict: str)
     if cfg.save_paths:
         files["paths"] = save_paths(out_dir / "paths.npz", run.solutions)
     if cfg.plots:
-        from panama.viz.plots import plot_results
-
         files.update(plot_results(run.rows, out_dir / "plots", LOWER_BOUND_POLICIES))
     if cfg.animations:
-        from panama.evaluation.animate import animate_run
-
         files.update(animate_run(run, cfg, out_dir / "animations"))
     log.info("results in %s", out_dir)
     return files

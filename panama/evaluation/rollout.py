@@ -21,7 +21,7 @@ import torch
 
 from panama.env import EnvConfig, FixedInstances, PanamaEnv, keys
 from panama.evaluation.instances import Instance
-from panama.evaluation.policies import Outcome, PolicySpec, Settings
+from panama.evaluation.types import Outcome, PolicySpec, Settings
 from panama.maps import GridMap
 
 Policy = Callable[[Any], Any]  # TensorDict with observations -> TensorDict with ("agents","action")
@@ -34,7 +34,7 @@ def _network(grid: GridMap, _pool_seed: int, *, seed: int) -> Any:
 
 
 @functools.lru_cache(maxsize=4)
-def load_checkpoint(path: str, device: str = "cpu") -> tuple[Policy, EnvConfig]:
+def load_policy_checkpoint(path: str, device: str = "cpu") -> tuple[Policy, EnvConfig]:
     """``panama.training.load_policy`` -> (greedy policy, the env config it trained on).
 
     ``path`` is a checkpoint file or a training run dir (its ``last.pt``); cached per process.
@@ -57,8 +57,12 @@ class RandomPolicy:
         return td
 
 
-def make_env(base: EnvConfig, instances: Sequence[Instance], settings: Settings) -> PanamaEnv:
-    """A B-row env on the instances' map, with their starts/goals ready to be installed."""
+def instance_env(base: EnvConfig, instances: Sequence[Instance], settings: Settings) -> PanamaEnv:
+    """A B-row env on the instances' map, with their starts/goals ready to be installed.
+
+    Unlike ``panama.env.make_env`` (an env drawing its own episodes from ``cfg``), this env is
+    built for these instances: ``base`` with their map, agent count and the run's settings.
+    """
     first = instances[0]
     cfg = dataclasses.replace(
         base,
@@ -127,11 +131,11 @@ def run_env_policy(
 ) -> list[Outcome]:
     """Roll out ``spec`` (``random`` or a checkpoint) on a batch of same-map, same-N instances."""
     if spec.kind == "checkpoint":
-        policy, base = load_checkpoint(spec.target, settings.device)
+        policy, base = load_policy_checkpoint(spec.target, settings.device)
     else:
         policy, base = RandomPolicy(settings.seed), EnvConfig()
     try:
-        env = make_env(base, instances, settings)
+        env = instance_env(base, instances, settings)
         paths, wall = rollout(env, policy, instances, settings.seed)
     except Exception as exc:  # a crashing policy fails its instances, not the run
         msg = f"{type(exc).__name__}: {exc}"
@@ -140,4 +144,4 @@ def run_env_policy(
     return [Outcome(p, per, info={"batch": len(instances)}) for p in paths]
 
 
-__all__ = ["RandomPolicy", "load_checkpoint", "make_env", "rollout", "run_env_policy"]
+__all__ = ["RandomPolicy", "instance_env", "load_policy_checkpoint", "rollout", "run_env_policy"]

@@ -11,23 +11,19 @@ import logging
 import multiprocessing as mp
 import os
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.instances import Instance, generated_instances, scenario_instances
-from panama.evaluation.links import LinkStats, link_stats
-from panama.evaluation.metrics import LOWER_BOUND_POLICIES, ResultRow, make_row
-from panama.evaluation.policies import (
-    POLICY_RUNNERS,
-    Outcome,
-    PolicySpec,
-    Settings,
-    resolve_policies,
-)
-from panama.evaluation.solutions import SavedSolution
+from panama.evaluation.links import link_stats
+from panama.evaluation.metrics import LOWER_BOUND_POLICIES, make_row
+from panama.evaluation.policies import POLICY_RUNNERS, resolve_policies
+from panama.evaluation.reports import write_outputs
+from panama.evaluation.types import EvalRun, LinkStats, Outcome, PolicySpec, ResultRow, Settings
+from panama.mapf.types import SavedSolution
 from panama.planning import UNREACHABLE, distance_fields
 
 log = logging.getLogger(__name__)
@@ -49,19 +45,6 @@ class JobResult:
     index: int
     rows: list[ResultRow]
     solutions: list[SavedSolution]
-
-
-@dataclass
-class EvalRun:
-    """Everything a run produced (rows and solutions in the same order)."""
-
-    rows: list[ResultRow]
-    solutions: list[SavedSolution]
-    files: dict[str, Path] = field(default_factory=dict)
-
-    @property
-    def invalid(self) -> list[ResultRow]:
-        return [r for r in self.rows if not r.valid]
 
 
 def build_instances(cfg: EvalConfig) -> list[Instance]:
@@ -251,8 +234,6 @@ def collect(results: Sequence[JobResult]) -> tuple[list[ResultRow], list[SavedSo
 
 def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
     """Evaluate ``cfg.policies`` and write every output under ``out_dir``."""
-    from panama.evaluation.reports import write_outputs
-
     instances = build_instances(cfg)
     policies = resolve_policies(cfg.policies)
     jobs = make_jobs(cfg, instances, policies)
@@ -271,7 +252,6 @@ def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
 
 
 __all__ = [
-    "EvalRun",
     "Job",
     "JobResult",
     "build_instances",

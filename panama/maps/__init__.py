@@ -16,7 +16,7 @@ from panama.maps.movingai import (
     save_map,
     save_scenario,
 )
-from panama.maps.registry import MAP_FAMILIES, make_map
+from panama.maps.registry import MAP_FAMILIES, cached_map, make_map
 
 __all__ = [
     "ACTION_DELTAS",
@@ -26,6 +26,7 @@ __all__ = [
     "MapFormatError",
     "Scenario",
     "as_blocked",
+    "cached_map",
     "component_labels",
     "empty_map",
     "find_map_for",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -61,3 +62,12 @@ def make_map(name: str | Path, seed: int = 0) -> GridMap:
         f"unknown map {text!r}: expected a .map path or a family name like "
         f"{', '.join(MAP_FAMILIES)}"
     )
+
+
+@functools.lru_cache(maxsize=64)
+def cached_map(source: str, seed: int = 0) -> GridMap:
+    """``make_map(source, seed)``, cached per process (maps are immutable).
+
+    ``source`` is a family name or a ``.map`` path as a string (the cache key).
+    """
+    return make_map(source, seed=seed)

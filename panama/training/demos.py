@@ -23,8 +23,8 @@ starts there through ``PanamaEnv.set_state`` (a new episode: t = 0, first-arriva
 cleared). Only the expert part is returned; a row the policy solves first becomes an ordinary
 demonstration from its reset.
 
-The planners live in ``panama.evaluation`` (the layer above training); they are imported
-lazily, only when demonstrations are made or a planner name is checked.
+The planners live in ``panama.mapf`` (below training); they are imported lazily, only when
+demonstrations are made or a planner name is checked.
 
 Cost (measured once, numba kernels cached, on a 2-core CPU box shared with a training run;
 planners take ~1 ms per instance, the time is env stepping and copying):
@@ -127,7 +127,7 @@ class DemoConfig:
         if not isinstance(self.enabled, bool):
             raise ValueError(f"demos.enabled must be a bool, got {self.enabled!r}")
         if self.planner != AUTO:
-            from panama.evaluation.baselines import available_planners
+            from panama.mapf.registry import available_planners
 
             if self.planner not in available_planners():
                 raise ValueError(
@@ -257,7 +257,7 @@ def _plan_batch(
 ) -> _Batch:
     """Plan the episodes starting at ``start`` on the env's maps, row by row, until ``need``
     are solved."""
-    from panama.evaluation.baselines import get_planner
+    from panama.mapf.registry import get_planner
 
     plan_fn, w = get_planner(planner), env.width
     goal = start.goal  # (B, N) int64 flat

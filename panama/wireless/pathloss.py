@@ -222,7 +222,7 @@ def _plos_inh(d2d: np.ndarray, h_bs: float, h_ut: float, **_: float) -> np.ndarr
 
 
 @dataclass(frozen=True)
-class Scenario:
+class PathLossScenario:
     """One path-loss scenario: its model, LoS probability and stated validity."""
 
     pathloss: Callable[..., np.ndarray]
@@ -236,27 +236,29 @@ class Scenario:
 _SPARSE = (("d_clutter_m", 10.0), ("clutter_density", 0.2), ("clutter_height_m", 2.0))
 _DENSE = (("d_clutter_m", 2.0), ("clutter_density", 0.6), ("clutter_height_m", 6.0))
 
-SCENARIOS: dict[str, Scenario] = {
-    "36873_umi": Scenario(_pl_36873_umi, _plos_umi, 10.0, (10.0, 10.0), 50.0),
-    "36873_uma": Scenario(_pl_36873_uma, _plos_uma, None, (10.0, 150.0), 50.0),
-    "38901_umi": Scenario(_pl_38901_umi, _plos_umi, 10.0, (10.0, 10.0), 50.0),
-    "38901_uma": Scenario(_pl_38901_uma, _plos_uma, 25.0, (25.0, 25.0), 50.0),
-    "38901_inf_sl": Scenario(
+SCENARIOS: dict[str, PathLossScenario] = {
+    "36873_umi": PathLossScenario(_pl_36873_umi, _plos_umi, 10.0, (10.0, 10.0), 50.0),
+    "36873_uma": PathLossScenario(_pl_36873_uma, _plos_uma, None, (10.0, 150.0), 50.0),
+    "38901_umi": PathLossScenario(_pl_38901_umi, _plos_umi, 10.0, (10.0, 10.0), 50.0),
+    "38901_uma": PathLossScenario(_pl_38901_uma, _plos_uma, 25.0, (25.0, 25.0), 50.0),
+    "38901_inf_sl": PathLossScenario(
         _make_inf("sl"), _make_plos_inf(False), None, (1.0, 10.0), 5.0, _SPARSE
     ),
-    "38901_inf_dl": Scenario(
+    "38901_inf_dl": PathLossScenario(
         _make_inf("dl"), _make_plos_inf(False), None, (1.0, 10.0), 1.0, _DENSE
     ),
-    "38901_inf_sh": Scenario(
+    "38901_inf_sh": PathLossScenario(
         _make_inf("sh"), _make_plos_inf(True), None, (1.0, 10.0), 5.0, _SPARSE
     ),
-    "38901_inf_dh": Scenario(_make_inf("dh"), _make_plos_inf(True), None, (1.0, 10.0), 1.0, _DENSE),
-    "38901_inh": Scenario(_pl_38901_inh, _plos_inh, 3.0, (3.0, 3.0), 10.0),
-    "m2135_sma": Scenario(_pl_m2135_sma, _plos_sma, 35.0, (35.0, 35.0), 50.0),
+    "38901_inf_dh": PathLossScenario(
+        _make_inf("dh"), _make_plos_inf(True), None, (1.0, 10.0), 1.0, _DENSE
+    ),
+    "38901_inh": PathLossScenario(_pl_38901_inh, _plos_inh, 3.0, (3.0, 3.0), 10.0),
+    "m2135_sma": PathLossScenario(_pl_m2135_sma, _plos_sma, 35.0, (35.0, 35.0), 50.0),
 }
 
 
-def _scenario(name: str) -> Scenario:
+def _scenario(name: str) -> PathLossScenario:
     try:
         return SCENARIOS[name]
     except KeyError:

@@ -9,7 +9,8 @@ import panama.evaluation as ev
 
 
 def test_runner_entry_points_are_re_exported():
-    from panama.evaluation import reports, runner, solutions
+    from panama.evaluation import reports, runner
+    from panama.mapf import solutions
 
     assert ev.run_evaluation is runner.run_evaluation and ev.EvalRun is runner.EvalRun
     assert ev.load_paths is solutions.load_paths and ev.save_paths is solutions.save_paths
@@ -21,8 +22,8 @@ def test_runner_entry_points_are_re_exported():
 def test_importing_the_package_loads_no_planner_runner_or_torch():
     code = (
         "import sys, panama.evaluation as ev\n"
-        "heavy = ['panama.evaluation.pibt_kernels', 'panama.evaluation.pibt',\n"
-        "         'panama.evaluation.lacam', 'panama.evaluation.runner', 'torch']\n"
+        "heavy = ['panama.mapf.pibt_kernels', 'panama.mapf.pibt',\n"
+        "         'panama.mapf.lacam', 'panama.evaluation.runner', 'torch']\n"
         "print([m for m in heavy if m in sys.modules])\n"
         "ev.run_evaluation, ev.load_paths\n"
         "print([m for m in heavy if m in sys.modules])\n"

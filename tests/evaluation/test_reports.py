@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from panama.evaluation.links import LinkStats
-from panama.evaluation.metrics import ResultRow, make_row
+from panama.evaluation.metrics import make_row
 from panama.evaluation.reports import read_csv, summarize, summary_markdown, write_csv
-from panama.evaluation.solutions import SavedSolution, load_paths, recheck, save_paths
+from panama.evaluation.types import LinkStats, ResultRow
+from panama.mapf import SavedSolution, load_paths, recheck, save_paths
 from panama.maps import make_map, parse_ascii
 
 CORRIDOR = parse_ascii("....\n.#..\n....")

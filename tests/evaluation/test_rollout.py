@@ -12,9 +12,10 @@ from panama.env import EnvConfig, keys
 from panama.evaluation import rollout as rollout_mod
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.instances import Instance
-from panama.evaluation.policies import Settings, resolve_policy
-from panama.evaluation.rollout import RandomPolicy, make_env, rollout, run_env_policy
+from panama.evaluation.policies import resolve_policy
+from panama.evaluation.rollout import RandomPolicy, instance_env, rollout, run_env_policy
 from panama.evaluation.runner import outcome_to_row, run_evaluation
+from panama.evaluation.types import Settings
 
 SETTINGS = Settings(max_steps=12, time_limit_s=1.0, seed=0, network=False)
 
@@ -44,7 +45,7 @@ HOME = _inst("home", [[2, 2], [5, 5]], [[2, 2], [5, 5]])  # everyone starts on i
 
 
 def test_batched_rollout_cuts_each_row_at_its_termination():
-    env = make_env(EnvConfig(), [A, B, HOME], SETTINGS)
+    env = instance_env(EnvConfig(), [A, B, HOME], SETTINGS)
     paths, wall = rollout(env, FollowPlan(8), [A, B, HOME], seed=0)
     assert [p.shape for p in paths] == [(6, 2, 2), (3, 2, 2), (1, 2, 2)]
     np.testing.assert_array_equal(paths[1][:, 0], [[1, 0], [1, 1], [1, 2]])
@@ -63,7 +64,7 @@ def test_random_policy_paths_are_valid_and_seeded():
         row, _ = outcome_to_row(inst, resolve_policy("random"), SETTINGS, out, link_metrics=False)
         assert row.valid, row.error  # env transitions obey the checker's MAPF rules
         assert row.steps <= SETTINGS.max_steps
-    td = RandomPolicy(0)(make_env(EnvConfig(), [A], SETTINGS).set_state(A.starts, A.goals))
+    td = RandomPolicy(0)(instance_env(EnvConfig(), [A], SETTINGS).set_state(A.starts, A.goals))
     assert td.get(keys.ACTION).shape == (1, 2)
 
 
@@ -76,7 +77,7 @@ def test_checkpoint_policy_through_the_runner(tmp_path: Path, monkeypatch: pytes
         calls.append(path)
         return FollowPlan(16), EnvConfig(fov_radius=3)
 
-    monkeypatch.setattr(rollout_mod, "load_checkpoint", fake_load)
+    monkeypatch.setattr(rollout_mod, "load_policy_checkpoint", fake_load)
     cfg = EvalConfig(
         policies=[str(ckpt), "random"],
         instances={"family": "empty-16-16", "count": 3, "swap_fraction": 0.0},

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from panama.evaluation.metrics import ResultRow
+from panama.evaluation.types import ResultRow
 from panama.viz.animation import frame_indices, future_cells, render_gif
 from panama.viz.heatmap import plot_episode
 from panama.viz.plots import plot_results

@@ -13,7 +13,7 @@ from torch import nn
 from torchrl.envs.utils import step_mdp
 
 from panama.env import EnvConfig, keys, make_env
-from panama.evaluation.baselines import PlanResult, get_planner, register_planner
+from panama.mapf import PlanResult, get_planner, register_planner
 from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_policy
 from panama.training.demos import (
     DEADLOCK_STEPS,
@@ -461,8 +461,8 @@ def test_start_steps_errors_name_the_argument(start_steps):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_env_priority_expert_gets_each_episodes_tiebreak_and_replays(seed: int, monkeypatch):
-    from panama.evaluation import baselines
-    from panama.evaluation.pibt import plan_pibt_swap_env
+    from panama.mapf import registry
+    from panama.mapf.pibt import plan_pibt_swap_env
 
     seen: list[np.ndarray] = []
 
@@ -470,7 +470,7 @@ def test_env_priority_expert_gets_each_episodes_tiebreak_and_replays(seed: int, 
         seen.append(np.asarray(kwargs["tiebreak"]))
         return plan_pibt_swap_env(grid, starts, goals, **kwargs)
 
-    monkeypatch.setitem(baselines._REGISTRY, "pibt_swap_env", spy)
+    monkeypatch.setitem(registry._REGISTRY, "pibt_swap_env", spy)
     four = dataclasses.replace(RANDOM, num_agents=4)
     # expert_rollouts raises if the env ever leaves the plan, so returning is the replay check
     _, stats = expert_rollouts(four, "pibt_swap_env", episodes=5, seed=seed, batch=4)

@@ -1,12 +1,12 @@
 """PIBT's compiled kernels (numba): the configuration generator shared by PIBT and LaCAM*.
 
 Everything here works on flattened instances (vertex v = row * width + col) and two tuples
-built in :mod:`panama.evaluation.pibt`:
+built in :mod:`panama.mapf.pibt`:
 
-- ``g`` = :attr:`~panama.evaluation.pibt.Problem.kernel_args` =
+- ``g`` = :attr:`~panama.mapf.pibt.Problem.kernel_args` =
   ``(nbr (V, 4) int32, deg (V,) int32, dist (N, V) int32, goal (N,) int32, tb_base (V,) float64,
   tb_scale float)``;
-- ``ws`` = :attr:`~panama.evaluation.pibt.Workspace.arrays` =
+- ``ws`` = :attr:`~panama.mapf.pibt.Workspace.arrays` =
   ``(occ (2, V) int32, cand (N, 5) int32, aws (4, N) int32, rng (1,) uint64)``.
 
 :func:`set_new_config` follows lacam3's ``pibt.cpp``: candidates (4 neighbours + stay) sorted by
@@ -256,7 +256,7 @@ def set_new_config(q_from, q_to, order, g, ws, swap):
 
 
 @numba.njit(cache=True)
-def init_priorities(q, dist, num_cells):
+def init_agent_priorities(q, dist, num_cells):
     """PIBT's initial priorities: distance-to-goal scaled into [0, 1) as a tie-break."""
     n = q.shape[0]
     prio = np.empty(n)
@@ -266,7 +266,7 @@ def init_priorities(q, dist, num_cells):
 
 
 @numba.njit(cache=True)
-def update_priorities(q, prio, dist):
+def step_agent_priorities(q, prio, dist):
     """+1 per step away from the goal; reset to the fractional tie-break once on the goal."""
     n = q.shape[0]
     out = np.empty(n)
@@ -276,7 +276,7 @@ def update_priorities(q, prio, dist):
 
 
 @numba.njit(cache=True)
-def rollout(configs, t0, t1, prio, g, ws, swap):
+def pibt_steps(configs, t0, t1, prio, g, ws, swap):
     """Run PIBT from configs[t0] until everyone is on its goal or t1; returns the last t."""
     dist, goal = g[2], g[3]
     n = configs.shape[1]
@@ -285,7 +285,7 @@ def rollout(configs, t0, t1, prio, g, ws, swap):
         q_to = np.full(n, -1, dtype=np.int32)
         set_new_config(configs[t], q_to, np.argsort(-prio, kind="mergesort"), g, ws, swap)
         configs[t + 1] = q_to
-        prio[:] = update_priorities(q_to, prio, dist)
+        prio[:] = step_agent_priorities(q_to, prio, dist)
         t += 1
     return t
 
@@ -303,15 +303,17 @@ def env_priority_order(q, dist, tiebreak):
 
 
 @numba.njit(cache=True)
-def rollout_env_priority(configs, t0, t1, tiebreak, g, ws, swap):
-    """``rollout`` with the env's dynamic priorities instead of PIBT's elapsed-time ones, so a
+def pibt_steps_env_priority(configs, t0, t1, tiebreak, g, ws, swap):
+    """``pibt_steps`` with the env's dynamic priorities instead of PIBT's elapsed-time ones, so a
     demonstration yields exactly where the env's priority (what the observation shows) says."""
     dist, goal = g[2], g[3]
     n = configs.shape[1]
     t = t0
     while t < t1 and not (configs[t] == goal).all():
         q_to = np.full(n, -1, dtype=np.int32)
-        set_new_config(configs[t], q_to, env_priority_order(configs[t], dist, tiebreak), g, ws, swap)
+        set_new_config(
+            configs[t], q_to, env_priority_order(configs[t], dist, tiebreak), g, ws, swap
+        )
         configs[t + 1] = q_to
         t += 1
     return t
@@ -320,10 +322,10 @@ def rollout_env_priority(configs, t0, t1, tiebreak, g, ws, swap):
 __all__ = [
     "RANDOM_TIE_SCALE",
     "env_priority_order",
-    "init_priorities",
+    "init_agent_priorities",
     "neighbour_table",
-    "rollout",
-    "rollout_env_priority",
+    "pibt_steps",
+    "pibt_steps_env_priority",
     "set_new_config",
-    "update_priorities",
+    "step_agent_priorities",
 ]

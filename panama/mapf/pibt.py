@@ -3,8 +3,8 @@
 This module prepares instances (:func:`prepare` flattens them into a :class:`Problem`), owns the
 kernels' scratch memory (:class:`Workspace`) and runs the step loop with its clock and step
 limits (:func:`run_pibt`, :func:`plan_pibt`). The compiled configuration generator
-:func:`~panama.evaluation.pibt_kernels.set_new_config`, shared with LaCAM*, lives in
-:mod:`panama.evaluation.pibt_kernels`.
+:func:`~panama.mapf.pibt_kernels.set_new_config`, shared with LaCAM*, lives in
+:mod:`panama.mapf.pibt_kernels`.
 
 Registry names: ``pibt`` (classic), ``pibt_swap`` (with lacam3's swap technique) and
 ``pibt_net`` (classic, with SINR-aware tie-breaking among moves towards the goal).
@@ -17,15 +17,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from panama.evaluation.baselines import PlanResult
-from panama.evaluation.pibt_kernels import (
+from panama.mapf.pibt_kernels import (
     RANDOM_TIE_SCALE,
-    init_priorities,
+    init_agent_priorities,
     neighbour_table,
-    rollout,
-    rollout_env_priority,
+    pibt_steps,
+    pibt_steps_env_priority,
     set_new_config,
 )
+from panama.mapf.types import PlanResult
 from panama.maps.grid import GridMap, as_blocked
 from panama.planning import UNREACHABLE, distance_fields
 
@@ -127,20 +127,20 @@ def run_pibt(
 ) -> tuple[np.ndarray, bool]:
     """PIBT rollout -> ((T+1, N) int32 configurations, solved). Checks the clock every 64 steps.
 
-    ``tiebreak`` (N,) switches to the env's dynamic priorities (``rollout_env_priority``).
+    ``tiebreak`` (N,) switches to the env's dynamic priorities (``pibt_steps_env_priority``).
     """
     deadline = time.perf_counter() + time_limit_s
     ws = Workspace(problem.nbr.shape[0], problem.num_agents, seed)
     configs = np.empty((max_steps + 1, problem.num_agents), dtype=np.int32)  # (T+1, N)
     configs[0] = problem.start
-    prio = init_priorities(problem.start, problem.dist, problem.nbr.shape[0])
+    prio = init_agent_priorities(problem.start, problem.dist, problem.nbr.shape[0])
     t = 0
     while t < max_steps and time.perf_counter() < deadline:
         t_end = min(t + 64, max_steps)
         if tiebreak is None:
-            t_next = rollout(configs, t, t_end, prio, problem.kernel_args, ws.arrays, swap)
+            t_next = pibt_steps(configs, t, t_end, prio, problem.kernel_args, ws.arrays, swap)
         else:
-            t_next = rollout_env_priority(
+            t_next = pibt_steps_env_priority(
                 configs, t, t_end, tiebreak, problem.kernel_args, ws.arrays, swap
             )
         done = t_next < t_end

@@ -3,7 +3,7 @@
 The high level is a depth-first search over joint configurations (an open *stack* and an explored
 map keyed by configuration); each high-level node owns a breadth-first queue of low-level
 constraint nodes ("agent i goes to v", added one agent at a time in the node's priority order).
-Popping a low-level node asks PIBT (:func:`panama.evaluation.pibt_kernels.set_new_config`) for a successor
+Popping a low-level node asks PIBT (:func:`panama.mapf.pibt_kernels.set_new_config`) for a successor
 that respects its constraints, so each configuration is expanded lazily, one successor at a time.
 LaCAM* keeps searching after the first solution: a re-discovered configuration adds an edge and a
 Dijkstra-style pass rewrites parent pointers and g-values, nodes with f >= the incumbent are
@@ -21,9 +21,9 @@ from typing import Any
 import numba
 import numpy as np
 
-from panama.evaluation.baselines import PlanResult
-from panama.evaluation.pibt import Problem, Workspace, prepare
-from panama.evaluation.pibt_kernels import set_new_config
+from panama.mapf.pibt import Problem, Workspace, prepare
+from panama.mapf.pibt_kernels import set_new_config
+from panama.mapf.types import PlanResult
 from panama.maps.grid import GridMap
 
 # sum_of_loss (lacam3's SoC objective): per step, count the agents not resting on their goal

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from panama.evaluation.checker import (
+from panama.mapf.checker import (
     agent_costs,
     isr,
     makespan,

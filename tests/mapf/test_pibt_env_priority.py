@@ -7,9 +7,9 @@ import pytest
 import torch
 
 from panama.env.priority import priority_ranks
-from panama.evaluation.baselines import get_planner
-from panama.evaluation.checker import validate_solution
-from panama.evaluation.pibt_kernels import env_priority_order
+from panama.mapf.checker import validate_solution
+from panama.mapf.pibt_kernels import env_priority_order
+from panama.mapf.registry import get_planner
 from panama.maps import make_map, sample_instance
 
 

@@ -9,43 +9,20 @@ Format (``paths.npz``, written by :func:`save_paths`):
 - ``paths_<i>``: (T+1, N, 2) int16/int32 (row, col), t = 0 is the start configuration.
 - ``starts_<i>``, ``goals_<i>``: (N, 2) int (row, col).
 
-``load_paths(file)`` returns :class:`SavedSolution` objects; ``recheck(solution)`` rebuilds the map
-from ``map_source``/``map_seed`` (checking ``map_hash``) and runs ``validate_solution`` again.
+``load_paths(file)`` returns :class:`~panama.mapf.types.SavedSolution` objects;
+``recheck(solution)`` rebuilds the map from ``map_source``/``map_seed`` (checking ``map_hash``)
+and runs ``validate_solution`` again.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from panama.evaluation.checker import ValidationReport, validate_solution
-from panama.evaluation.instances import load_grid
-from panama.maps import GridMap
-
-
-@dataclass(frozen=True)
-class SavedSolution:
-    """One stored solution: its index entry (``meta``) and arrays."""
-
-    meta: dict[str, Any]
-    paths: np.ndarray  # (T+1, N, 2) int64
-    starts: np.ndarray  # (N, 2) int64
-    goals: np.ndarray  # (N, 2) int64
-
-    def grid(self) -> GridMap:
-        """The solution's map, rebuilt from its source (raises if it changed since the run)."""
-        grid = load_grid(self.meta["map_source"], int(self.meta["map_seed"]))
-        expected = self.meta.get("map_hash")
-        if expected and grid.content_hash != expected:
-            raise ValueError(
-                f"map {self.meta['map_source']} changed since the run "
-                f"(hash {grid.content_hash} != {expected})"
-            )
-        return grid
+from panama.mapf.checker import validate_solution
+from panama.mapf.types import SavedSolution, ValidationReport
 
 
 def _compact(paths: np.ndarray) -> np.ndarray:
@@ -89,4 +66,4 @@ def recheck(solution: SavedSolution) -> ValidationReport:
     return validate_solution(solution.grid(), solution.starts, solution.goals, solution.paths)
 
 
-__all__ = ["SavedSolution", "load_paths", "recheck", "save_paths"]
+__all__ = ["load_paths", "recheck", "save_paths"]

@@ -12,7 +12,7 @@ from collections import Counter
 
 import numpy as np
 
-from panama.evaluation.baselines import PlanResult
+from panama.mapf.types import PlanResult
 from panama.maps.grid import GridMap
 from panama.planning import UNREACHABLE, distance_fields, next_cells
 

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from panama.evaluation.baselines import get_planner
-from panama.evaluation.checker import makespan, sum_of_costs, validate_solution
-from panama.evaluation.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap, warmup
+from panama.mapf.checker import makespan, sum_of_costs, validate_solution
+from panama.mapf.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap, warmup
+from panama.mapf.registry import get_planner
 from panama.maps import (
     GridMap,
     largest_component,

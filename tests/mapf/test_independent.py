@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from panama.evaluation import available_planners, baselines, get_planner, plan, register_planner
-from panama.evaluation.checker import makespan, sum_of_costs, validate_solution
-from panama.evaluation.independent import count_conflicts, plan_independent
+from panama.mapf import available_planners, get_planner, plan, register_planner, registry
+from panama.mapf.checker import makespan, sum_of_costs, validate_solution
+from panama.mapf.independent import count_conflicts, plan_independent
 from panama.maps import GridMap, parse_ascii, sample_instance
 from panama.planning import astar
 
@@ -108,4 +108,4 @@ def test_registry():
         )
         assert res.makespan == 0
     finally:
-        baselines._REGISTRY.pop("_test_stay")
+        registry._REGISTRY.pop("_test_stay")

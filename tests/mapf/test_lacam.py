@@ -9,9 +9,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from panama.evaluation.checker import makespan, sum_of_costs, sum_of_loss, validate_solution
-from panama.evaluation.independent import plan_independent
-from panama.evaluation.lacam import plan_lacam, plan_lacam_net, warmup
+from panama.mapf.checker import makespan, sum_of_costs, sum_of_loss, validate_solution
+from panama.mapf.independent import plan_independent
+from panama.mapf.lacam import plan_lacam, plan_lacam_net, warmup
 from panama.maps import (
     GridMap,
     largest_component,

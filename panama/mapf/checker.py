@@ -1,53 +1,19 @@
 """An independent MAPF solution checker and the standard solution metrics.
 
-Deliberately shares no code with the planners (only the grid type), so that a planner bug cannot
-hide behind the same bug in its checker. Rules are the env's and LaCAM's: each step every agent
-waits or moves to a 4-neighbour inside the map and off obstacles; no two agents share a cell
-(vertex conflict) or traverse the same edge in opposite directions (swap conflict); following
-and rotations of three or more agents are allowed.
+Deliberately shares no code with the planners (only the grid and the record types of
+:mod:`panama.mapf.types`), so that a planner bug cannot hide behind the same bug in its checker.
+Rules are the env's and LaCAM's: each step every agent waits or moves to a 4-neighbour inside
+the map and off obstacles; no two agents share a cell (vertex conflict) or traverse the same edge
+in opposite directions (swap conflict); following and rotations of three or more agents are
+allowed.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
+from panama.mapf.types import ValidationReport, Violation
 from panama.maps.grid import GridMap, as_blocked
-
-KINDS = ("shape", "start", "goal", "bounds", "obstacle", "move", "vertex", "swap")
-
-
-@dataclass(frozen=True)
-class Violation:
-    """One broken rule. ``t`` is the timestep (for moves and swaps: the step t -> t+1)."""
-
-    kind: str
-    agent: int
-    t: int
-    message: str
-    other: int | None = None  # the second agent of a vertex or swap conflict
-
-
-@dataclass(frozen=True)
-class ValidationReport:
-    violations: tuple[Violation, ...] = field(default_factory=tuple)
-    truncated: bool = False  # more violations existed than max_errors
-
-    @property
-    def ok(self) -> bool:
-        return not self.violations
-
-    @property
-    def errors(self) -> list[str]:
-        """Human-readable messages, e.g. 'agent 2, t=3: vertex conflict with agent 5 at (1, 4)'."""
-        return [v.message for v in self.violations]
-
-    def of_kind(self, kind: str) -> list[Violation]:
-        return [v for v in self.violations if v.kind == kind]
-
-    def __bool__(self) -> bool:
-        return self.ok
 
 
 def _cell(p: np.ndarray) -> str:
@@ -187,9 +153,6 @@ def success(paths: np.ndarray, goals: np.ndarray) -> bool:
 
 
 __all__ = [
-    "KINDS",
-    "ValidationReport",
-    "Violation",
     "agent_costs",
     "isr",
     "makespan",
