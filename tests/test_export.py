@@ -11,12 +11,12 @@ import torch
 pytest.importorskip("onnxruntime")
 pytest.importorskip("onnxscript")
 
-from panama.deploy import OnnxPolicy  # noqa: E402
-from panama.env import EnvConfig, PanamaEnv, keys  # noqa: E402
-from panama.export import export_onnx  # noqa: E402
-from panama.models import QNetConfig, build_qnet  # noqa: E402
-from panama.training import load_policy  # noqa: E402
-from panama.training.checkpoint import model_payload, observation_shape  # noqa: E402
+from panama.deploy import OnnxPolicy
+from panama.env import EnvConfig, PanamaEnv, keys
+from panama.export import export_onnx
+from panama.models import QNetConfig, build_qnet
+from panama.training import load_policy
+from panama.training.checkpoint import model_payload, observation_shape
 
 
 def test_exported_policy_matches_torch_on_recorded_observations(tmp_path: Path):

@@ -55,7 +55,7 @@ def test_empty_registry_names_what_is_shipped(tmp_path: Path):
 def test_ship_writes_a_policy_file_and_its_card(tmp_path: Path):
     run = _run_dir(tmp_path)
     assert final_checkpoint(run).name == "stage10.pt"
-    weights, card_path = ship(run, "mine", dest=tmp_path)
+    weights, _card_path = ship(run, "mine", dest=tmp_path)
     assert pretrained.available(tmp_path) == ["mine"]
     payload = torch.load(weights, weights_only=True)
     assert sorted(payload) == sorted(POLICY_KEYS)  # no optimizer, no training state
@@ -68,7 +68,7 @@ def test_ship_writes_a_policy_file_and_its_card(tmp_path: Path):
     s0, s1 = card["stages"]
     assert (s0["graduated"], s0["agent_steps"], s0["minutes"], s0["updates"]) == (True, 400, 2.0, 50)
     assert (s1["graduated"], s1["name"]) == (False, "S1")
-    policy, env_cfg = load_policy(weights)
+    _policy, env_cfg = load_policy(weights)
     assert env_cfg == ENV
     with pytest.raises(ValueError, match="identifier"):
         ship(run, "no-dashes", dest=tmp_path)

@@ -12,7 +12,7 @@ from panama.models.policy import ACTION_VALUE
 from panama.models.shield import CSPIBTShield
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "env"))
-from env_helpers import ascii_env, positions  # noqa: E402
+from env_helpers import ascii_env, positions
 
 CORRIDOR = """
 .....
