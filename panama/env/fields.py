@@ -9,15 +9,13 @@ Rows are int16 when the map has fewer than 32768 cells, else int32.
 
 from __future__ import annotations
 
-from collections import OrderedDict
-from threading import Lock
-
 import numba
 import numpy as np
 import torch
 
 from panama.maps.grid import GridMap
 from panama.planning import distance_fields
+from panama.utils.cache import LRUCache
 
 
 def table_dtype(cells: int) -> torch.dtype:
@@ -69,13 +67,19 @@ class FieldStore:
     """Process-wide LRU of path tables keyed by (map hash, goal cell, k), bounded by bytes."""
 
     def __init__(self, max_bytes: int = 512 * 2**20) -> None:
-        self.max_bytes = max_bytes
-        self._data: OrderedDict[tuple[str, int, int], torch.Tensor] = OrderedDict()
-        self._bytes = 0
-        self._lock = Lock()
+        self._tables: LRUCache[tuple[str, int, int], torch.Tensor] = LRUCache(max_bytes)
+
+    @property
+    def max_bytes(self) -> int:
+        """The bound; an env raises it to its ``field_cache_mb`` (never lowers it)."""
+        return self._tables.max_size
+
+    @max_bytes.setter
+    def max_bytes(self, value: int) -> None:
+        self._tables.max_size = value
 
     def __len__(self) -> int:
-        return len(self._data)
+        return len(self._tables)
 
     def lookup(self, grid: GridMap, goals: np.ndarray, k: int,
                out: torch.Tensor | None = None) -> torch.Tensor:
@@ -85,36 +89,24 @@ class FieldStore:
         key = grid.content_hash
         cells = (goals[:, 0] * grid.width + goals[:, 1]).tolist()
         found: dict[int, torch.Tensor] = {}
-        with self._lock:
-            for c in cells:
-                hit = self._data.get((key, c, k))
-                if hit is not None:
-                    self._data.move_to_end((key, c, k))
-                    found[c] = hit
+        for c in cells:
+            hit = self._tables.get((key, c, k))
+            if hit is not None:
+                found[c] = hit
         missing = sorted({c for c in cells if c not in found})
         if missing:
             miss = np.array([[c // grid.width, c % grid.width] for c in missing], dtype=np.int64)
             dtype = table_dtype(grid.height * grid.width)
             np_dtype = np.int16 if dtype == torch.int16 else np.int32
             tables = torch.from_numpy(path_tables(distance_fields(grid, miss), k, np_dtype))
-            with self._lock:
-                for j, c in enumerate(missing):
-                    found[c] = tables[j].clone()  # its own storage, so the LRU frees it alone
-                    self._put((key, c, k), found[c])
+            for j, c in enumerate(missing):
+                # its own storage, so the LRU frees it alone
+                found[c] = self._tables.put((key, c, k), tables[j].clone())
         if out is None:
             return torch.stack([found[c] for c in cells])
         for j, c in enumerate(cells):
             out[j].copy_(found[c])
         return out
-
-    def _put(self, key: tuple[str, int, int], table: torch.Tensor) -> None:
-        if key in self._data:
-            return
-        self._data[key] = table
-        self._bytes += table.numel() * table.element_size()
-        while self._bytes > self.max_bytes and len(self._data) > 1:
-            _, old = self._data.popitem(last=False)
-            self._bytes -= old.numel() * old.element_size()
 
 
 FIELD_STORE = FieldStore()

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from panama.utils.cache import content_hash
 
 # Action order of the whole project: 0 stay, 1 up (row-1), 2 down (row+1), 3 left (col-1),
 # 4 right (col+1). Planners, the env and the tie-breaks of planned paths all use it.
@@ -35,9 +36,7 @@ class GridMap:
             )
         arr.setflags(write=False)
         object.__setattr__(self, "blocked", arr)
-        digest = hashlib.sha1(np.asarray(arr.shape, dtype=np.int64).tobytes())
-        digest.update(np.packbits(arr).tobytes())
-        object.__setattr__(self, "_hash", digest.hexdigest())
+        object.__setattr__(self, "_hash", content_hash(arr))
 
     @property
     def height(self) -> int:

@@ -2,29 +2,27 @@
 
 from __future__ import annotations
 
-from collections import OrderedDict
+from functools import partial
 
 import numpy as np
 
 from panama.maps.components import largest_component
 from panama.maps.grid import GridMap
+from panama.utils.cache import LRUCache, one_entry
 
-_CELLS: OrderedDict[str, np.ndarray] = OrderedDict()  # map hash -> largest component's cells
+# map hash -> (F, 2) int64 read-only cells of its largest component, the 64 most recent maps
+_CELLS: LRUCache[str, np.ndarray] = LRUCache(64, sizeof=one_entry)
 
 
 def component_cells(grid: GridMap) -> np.ndarray:
     """(F, 2) int64 cells of the largest free component, cached per map content (a reset
     samples every episode on one of a few maps; labelling costs ~0.2 ms per call)."""
-    key = grid.content_hash
-    cells = _CELLS.get(key)
-    if cells is None:
-        cells = np.argwhere(largest_component(grid))
-        cells.setflags(write=False)
-        _CELLS[key] = cells
-        if len(_CELLS) > 64:
-            _CELLS.popitem(last=False)
-    else:
-        _CELLS.move_to_end(key)
+    return _CELLS.get_or_create(grid.content_hash, partial(_component_cells, grid))
+
+
+def _component_cells(grid: GridMap) -> np.ndarray:
+    cells = np.argwhere(largest_component(grid))
+    cells.setflags(write=False)
     return cells
 
 

@@ -2,66 +2,28 @@
 
 from __future__ import annotations
 
-from collections import OrderedDict
-from threading import Lock
-
 import numpy as np
 
 from panama.maps.grid import GridMap, as_blocked
 from panama.planning.bfs import UNREACHABLE, bfs_fields, greedy_descent
+from panama.utils.cache import LRUCache, content_hash
 
 
-class FieldCache:
-    """LRU cache of read-only (H, W) int32 fields keyed by (map content hash, goal cell).
+class FieldCache(LRUCache[tuple[str, int, int], np.ndarray]):
+    """LRU cache of read-only (H, W) int32 fields keyed by (map content hash, goal row, col).
 
     Bounded by bytes rather than entries, since a warehouse field is 10x a 32x32 one.
     """
 
     def __init__(self, max_bytes: int = 256 * 2**20) -> None:
-        self.max_bytes = max_bytes
-        self._data: OrderedDict[tuple[str, int, int], np.ndarray] = OrderedDict()
-        self._bytes = 0
-        self._lock = Lock()
-        self.hits = 0
-        self.misses = 0
-
-    def get(self, key: tuple[str, int, int]) -> np.ndarray | None:
-        with self._lock:
-            arr = self._data.get(key)
-            if arr is None:
-                self.misses += 1
-                return None
-            self._data.move_to_end(key)
-            self.hits += 1
-            return arr
-
-    def put(self, key: tuple[str, int, int], field: np.ndarray) -> None:
-        with self._lock:
-            if key in self._data:
-                return
-            self._data[key] = field
-            self._bytes += field.nbytes
-            while self._bytes > self.max_bytes and len(self._data) > 1:
-                _, old = self._data.popitem(last=False)
-                self._bytes -= old.nbytes
-
-    def clear(self) -> None:
-        with self._lock:
-            self._data.clear()
-            self._bytes = 0
-            self.hits = self.misses = 0
-
-    def __len__(self) -> int:
-        return len(self._data)
+        super().__init__(max_bytes)
 
 
 FIELD_CACHE = FieldCache()
 
 
 def _map_key(grid: GridMap | np.ndarray) -> str:
-    return (
-        grid.content_hash if isinstance(grid, GridMap) else GridMap(as_blocked(grid)).content_hash
-    )
+    return grid.content_hash if isinstance(grid, GridMap) else content_hash(as_blocked(grid))
 
 
 def distance_fields(

@@ -9,11 +9,12 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections import OrderedDict
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
 
+from panama.utils.cache import LRUCache, content_hash, one_entry
 from panama.wireless.budget import link_budget, site_geometry
 from panama.wireless.config import DeploymentConfig, WirelessConfig
 from panama.wireless.deployment import default_deployment
@@ -22,8 +23,8 @@ from panama.wireless.pathloss import SCENARIOS, los_probability
 from panama.wireless.raycast import los_and_runs
 from panama.wireless.shadowing import gaussian_fields, site_fields
 
-_CACHE: OrderedDict[tuple[str, str, int], NetworkTwin] = OrderedDict()
-_CACHE_SIZE = 32
+# the 32 most recently used twins (a count, not bytes: a twin holds a dozen (H, W) arrays)
+_CACHE: LRUCache[tuple[str, str, int], NetworkTwin] = LRUCache(32, sizeof=one_entry)
 _WARNED: set[tuple[str, float]] = set()
 
 # Independent random streams of one twin, so changing e.g. the LoS mode keeps the shadowing.
@@ -45,14 +46,6 @@ def _as_blocked(grid: object) -> tuple[np.ndarray, str, str | None]:
             f"grid must be a GridMap or a non-empty (H, W) bool array, got {arr.shape}"
         )
     return arr, "grid", None
-
-
-def _content_hash(blocked: np.ndarray) -> str:
-    import hashlib
-
-    digest = hashlib.sha1(np.asarray(blocked.shape, dtype=np.int64).tobytes())
-    digest.update(np.packbits(blocked).tobytes())
-    return digest.hexdigest()
 
 
 def warn_validity(cfg: WirelessConfig) -> None:
@@ -253,18 +246,16 @@ def get_twin(grid: object, cfg: WirelessConfig | None = None, seed: int = 0) -> 
     blocked, name, chash = _as_blocked(grid)
     if cfg.deployment is None:
         cfg = replace(cfg, deployment=default_deployment(blocked, name))
-    key = (chash or _content_hash(blocked), cfg.cache_key(), int(seed))
-    twin = _CACHE.get(key)
-    if twin is None:
-        twin = NetworkTwin(grid, cfg, seed)
-        twin.name = name
-        _CACHE[key] = twin
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    else:
-        _CACHE.move_to_end(key)
+    key = (chash or content_hash(blocked), cfg.cache_key(), int(seed))
+    return _CACHE.get_or_create(key, partial(_named_twin, grid, cfg, int(seed), name))
+
+
+def _named_twin(grid: object, cfg: WirelessConfig, seed: int, name: str) -> NetworkTwin:
+    twin = NetworkTwin(grid, cfg, seed)
+    twin.name = name
     return twin
 
 
 def clear_cache() -> None:
+    """Forget every cached twin (the next ``get_twin`` builds afresh)."""
     _CACHE.clear()

@@ -1,0 +1,30 @@
+"""Infrastructure below every layer (imports only the standard library and numpy).
+
+``cache``: the byte-bounded LRU every process-wide cache uses and the map content hash its keys
+start with; ``validate``: the checks of the
+config dataclasses; ``warmup``: once-per-process warm-ups of compiled code.
+"""
+
+from panama.utils.cache import LRUCache, content_hash, one_entry, value_nbytes
+from panama.utils.validate import (
+    require_bool,
+    require_in,
+    require_int,
+    require_number,
+    require_range,
+)
+from panama.utils.warmup import swap_instance, warm_up
+
+__all__ = [
+    "LRUCache",
+    "content_hash",
+    "one_entry",
+    "require_bool",
+    "require_in",
+    "require_int",
+    "require_number",
+    "require_range",
+    "swap_instance",
+    "value_nbytes",
+    "warm_up",
+]
