@@ -8,23 +8,24 @@ gather from (the map is static, so this equals calling ``measure`` on the agents
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
 
 from panama.maps import GridMap
+from panama.utils.cache import LRUCache, one_entry
 
 if TYPE_CHECKING:  # panama.wireless is imported only when the network is on
     from panama.wireless.interface import NetworkView
 
 NetworkBuilder = Callable[[GridMap, int], "NetworkView"]
 
-_CACHE: OrderedDict[tuple[str, str, int], tuple[torch.Tensor, ...]] = OrderedDict()
-_CACHE_SIZE = 64
+# link tables of the 64 most recently used (map, builder key, seed)
+_CACHE: LRUCache[tuple[str, str, int], tuple[torch.Tensor, ...]] = LRUCache(64, sizeof=one_entry)
 
 
 @dataclass(frozen=True)
@@ -43,15 +44,9 @@ class LinkTables:
 
 def default_builder(wireless: Any | None) -> NetworkBuilder:
     """``panama.wireless.build_network`` with ``wireless`` (or the default WirelessConfig)."""
-    from panama.wireless import WirelessConfig, build_network  # lazy: network on only
+    from panama.wireless import GridNetworkBuilder, WirelessConfig  # lazy: network on only
 
-    cfg = WirelessConfig() if wireless is None else wireless
-
-    def build(grid: GridMap, seed: int) -> NetworkView:
-        return build_network(grid, cfg, seed)
-
-    build.cache_key = cfg.cache_key()  # type: ignore[attr-defined]
-    return build
+    return GridNetworkBuilder(WirelessConfig() if wireless is None else wireless)
 
 
 def _tables_for(grid: GridMap, view: NetworkView) -> tuple[torch.Tensor, ...]:
@@ -68,6 +63,10 @@ def _tables_for(grid: GridMap, view: NetworkView) -> tuple[torch.Tensor, ...]:
             rep.blackout.reshape(-1).to(torch.bool).cpu())
 
 
+def _build_tables(grid: GridMap, builder: NetworkBuilder, seed: int) -> tuple[torch.Tensor, ...]:
+    return _tables_for(grid, builder(grid, seed))
+
+
 def link_tables(pool: list[GridMap], seed: int, builder: NetworkBuilder,
                 device: torch.device | str) -> LinkTables:
     """Build (or fetch from a small process cache) the link tables of every pool map.
@@ -79,15 +78,9 @@ def link_tables(pool: list[GridMap], seed: int, builder: NetworkBuilder,
     key_of = getattr(builder, "cache_key", None)
     per_map = []
     for grid, s in zip(pool, seeds, strict=True):
-        key = (grid.content_hash, key_of, s) if key_of is not None else None
-        hit = _CACHE.get(key) if key is not None else None
-        if hit is None:
-            hit = _tables_for(grid, builder(grid, s))
-            if key is not None:
-                _CACHE[key] = hit
-                while len(_CACHE) > _CACHE_SIZE:
-                    _CACHE.popitem(last=False)
-        per_map.append(hit)
+        make = partial(_build_tables, grid, builder, s)
+        per_map.append(make() if key_of is None
+                       else _CACHE.get_or_create((grid.content_hash, key_of, s), make))
     stacked = [torch.stack(parts).to(device) for parts in zip(*per_map, strict=True)]
     return LinkTables(*stacked)
 

@@ -1,4 +1,8 @@
-"""RGB frames of one env drawn with numpy (no matplotlib): map, SINR, goals, intentions, agents."""
+"""RGB frames of one env drawn with numpy (no matplotlib): map, SINR, goals, intentions, agents.
+
+Cells are coloured by D-Net's one palette (``panama.wireless.palette``), imported with this
+module, which the env loads only when it renders.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +10,7 @@ import colorsys
 
 import numpy as np
 
-_FREE = np.array([245, 245, 245], dtype=np.uint8)
-_WALL = np.array([40, 40, 48], dtype=np.uint8)
+from panama.wireless.palette import sinr_colors, sinr_rgb
 
 
 def agent_colors(n: int) -> np.ndarray:
@@ -15,16 +18,6 @@ def agent_colors(n: int) -> np.ndarray:
     hues = (np.arange(n) * 0.618033988749895) % 1.0
     rgb = [colorsys.hsv_to_rgb(h, 0.75, 0.9) for h in hues]
     return (np.asarray(rgb).reshape(n, 3) * 255).astype(np.uint8)
-
-
-def sinr_colors(sinr: np.ndarray) -> np.ndarray:
-    """(H, W) values in [0, 1] -> (H, W, 3) uint8 on a dark-red → yellow → green ramp."""
-    x = np.clip(sinr, 0.0, 1.0)[..., None]
-    lo = np.array([150, 30, 30], dtype=np.float32)
-    mid = np.array([240, 220, 90], dtype=np.float32)
-    hi = np.array([80, 190, 110], dtype=np.float32)
-    rgb = np.where(x < 0.5, lo + (mid - lo) * (x / 0.5), mid + (hi - mid) * ((x - 0.5) / 0.5))
-    return rgb.astype(np.uint8)
 
 
 def render_frame(blocked: np.ndarray, cells: np.ndarray, goals: np.ndarray,
@@ -44,8 +37,7 @@ def render_frame(blocked: np.ndarray, cells: np.ndarray, goals: np.ndarray,
     """
     _h, w = blocked.shape
     s = max(3, int(scale))
-    base = np.where(blocked[..., None], _WALL, _FREE if sinr is None else sinr_colors(sinr))
-    img = np.repeat(np.repeat(base.astype(np.uint8), s, 0), s, 1)
+    img = np.repeat(np.repeat(sinr_rgb(blocked, sinr), s, 0), s, 1)
     colors = agent_colors(len(cells))
     q = max(1, s // 4)
     if intentions is not None:

@@ -39,9 +39,9 @@ class LinkStats:
 def network_for(grid: GridMap, seed: int = 0):  # -> NetworkView | None
     """D-Net for ``grid`` with its default deployment, or None (logged) when unavailable."""
     try:
-        from panama.wireless import WirelessConfig, build_network
+        from panama.wireless import build_network
 
-        return build_network(grid, WirelessConfig(), seed)
+        return build_network(grid, None, seed)  # None: the family's default deployment
     except Exception as exc:  # any failure here must not stop an evaluation run
         log.warning(
             "no D-Net for map %s (%s: %s); SINR columns will be NaN",

@@ -22,15 +22,8 @@ import torch
 from panama.env import EnvConfig, FixedInstances, PanamaEnv, keys
 from panama.evaluation.instances import Instance
 from panama.evaluation.policies import Outcome, PolicySpec, Settings
-from panama.maps import GridMap
 
 Policy = Callable[[Any], Any]  # TensorDict with observations -> TensorDict with ("agents","action")
-
-
-def _network(grid: GridMap, _pool_seed: int, *, seed: int) -> Any:
-    from panama.wireless import WirelessConfig, build_network
-
-    return build_network(grid, WirelessConfig(), seed)
 
 
 @functools.lru_cache(maxsize=4)
@@ -71,7 +64,10 @@ def make_env(base: EnvConfig, instances: Sequence[Instance], settings: Settings)
         goals=None,
         seed=settings.seed,
     )
-    builder = functools.partial(_network, seed=settings.wireless_seed)
+    from panama.wireless import GridNetworkBuilder  # D-Net only when an env is made
+
+    # every pool map gets the evaluation's wireless seed: the network the link metrics measure
+    builder = GridNetworkBuilder(seed=settings.wireless_seed)
     gen = FixedInstances(first.grid(), first.starts, first.goals)
     return PanamaEnv(
         cfg,

@@ -1,7 +1,8 @@
 """SINR heat maps: the network under the map, and an episode's trajectories on top of it.
 
 matplotlib is imported inside the functions (Agg canvas, no pyplot state), so importing
-``panama.viz`` stays cheap and works headless.
+``panama.viz`` stays cheap and works headless. Cells take D-Net's one palette and SINR range
+(``panama.wireless.palette``), as in the env's frames and the twin plot.
 """
 
 from __future__ import annotations
@@ -10,10 +11,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-SINR_CMAP = "RdYlGn"
-SINR_RANGE_DB = (-10.0, 30.0)  # D-Net's fixed normalization range (docs/wireless.md §4)
-OBSTACLE_RGB = (0.18, 0.18, 0.2)
 
 
 def new_figure(width_in: float, height_in: float, dpi: int = 100) -> Any:
@@ -51,39 +48,19 @@ def draw_sinr(
     colorbar: bool = True,
     alpha: float = 1.0,
 ) -> Any:
-    """Draw the SINR heat map (dB) with obstacles dark; ``sinr_db=None``: obstacles only.
+    """Draw the SINR heat map (dB, D-Net's palette) with obstacles dark; ``sinr_db=None``:
+    obstacles only. Returns the image.
 
     ``alpha`` < 1 washes the heat map out so coloured markers drawn on top stand out.
     """
-    from matplotlib.colors import ListedColormap
+    from panama.wireless.palette import sinr_colorbar, sinr_rgb  # D-Net (and torch) on use only
 
     h, w = blocked.shape
     extent = (-0.5, w - 0.5, h - 0.5, -0.5)
-    image = None
-    if sinr_db is not None:
-        vmin, vmax = SINR_RANGE_DB
-        image = ax.imshow(
-            np.where(blocked, np.nan, sinr_db),
-            cmap=SINR_CMAP,
-            vmin=vmin,
-            vmax=vmax,
-            extent=extent,
-            interpolation="nearest",
-            alpha=alpha,
-        )
-        if colorbar:
-            ax.figure.colorbar(image, ax=ax, fraction=0.046, pad=0.02, label="SINR [dB]")
-    else:
-        ax.imshow(np.zeros((h, w)), cmap=ListedColormap([(0.95, 0.95, 0.95)]), extent=extent)
-    walls = np.ma.masked_where(~blocked, np.ones_like(blocked, dtype=float))
-    ax.imshow(
-        walls,
-        cmap=ListedColormap([OBSTACLE_RGB]),
-        extent=extent,
-        interpolation="nearest",
-        vmin=0,
-        vmax=1,
-    )
+    rgb = sinr_rgb(blocked, sinr_db=sinr_db, alpha=alpha)
+    image = ax.imshow(rgb, extent=extent, interpolation="nearest")
+    if sinr_db is not None and colorbar:
+        sinr_colorbar(ax.figure, ax, fraction=0.046, pad=0.02)
     ax.set_xlim(-0.5, w - 0.5)
     ax.set_ylim(h - 0.5, -0.5)
     ax.set_xticks([])

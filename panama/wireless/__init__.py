@@ -29,7 +29,7 @@ from panama.wireless.link import (
     rate_bps,
     spectral_efficiency,
 )
-from panama.wireless.network import WirelessNetwork, build_network
+from panama.wireless.network import GridNetworkBuilder, WirelessNetwork, build_network
 from panama.wireless.pathloss import SCENARIOS, los_probability, pathloss_db
 from panama.wireless.raycast import los_and_runs
 from panama.wireless.shadowing import gaussian_fields, implied_covariance
@@ -42,6 +42,7 @@ __all__ = [
     "AntennaConfig",
     "DeploymentConfig",
     "ExposureConfig",
+    "GridNetworkBuilder",
     "LinkBudget",
     "LinkReport",
     "NetworkTwin",

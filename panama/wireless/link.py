@@ -9,6 +9,10 @@ import numpy as np
 # are *not* blackout: the paper defines the two separately.
 KAPPA_DB = -8.47
 
+# The fixed SINR range [dB] that normalised SINR maps onto [0, 1] (SinrNormConfig's default) and
+# that every SINR picture is coloured over, so one colour means one SINR in every figure.
+SINR_RANGE_DB = (-10.0, 30.0)
+
 # TS 36.213 Table 7.2.3-1 spectral efficiency per CQI 0..15 [b/s/Hz].
 CQI_SE = np.array(
     [0.0, 0.1523, 0.2344, 0.3770, 0.6016, 0.8770, 1.1758, 1.4766,
@@ -69,7 +73,9 @@ def rate_bps(
     return bandwidth_hz * (1.0 - overhead) * spectral_efficiency(sinr_db, table)
 
 
-def normalize_sinr(sinr_db: np.ndarray, lo_db: float = -10.0, hi_db: float = 30.0) -> np.ndarray:
+def normalize_sinr(
+    sinr_db: np.ndarray, lo_db: float = SINR_RANGE_DB[0], hi_db: float = SINR_RANGE_DB[1]
+) -> np.ndarray:
     """ŝ = clip((SINR − lo) / (hi − lo), 0, 1): a fixed range keeps observations stationary."""
     return np.clip((np.asarray(sinr_db, dtype=np.float64) - lo_db) / (hi_db - lo_db), 0.0, 1.0)
 

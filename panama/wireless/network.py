@@ -1,5 +1,8 @@
 """`build_network`: the NetworkView the env sees of D-Net (panama.wireless.interface).
 
+`build_network` is the one way to get D-Net for a grid; `GridNetworkBuilder` binds its config
+(and optionally a seed) into the ``(grid, seed)`` builder the env takes.
+
 Only the exposed normalised map and per-position link reports cross this boundary; sites, sectors
 and powers stay in the twin. `measure` is called every env step, so it is a single gather from
 flat tensors cached per device.
@@ -7,6 +10,7 @@ flat tensors cached per device.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -124,9 +128,40 @@ _NETWORKS: WeakKeyDictionary[NetworkTwin, WirelessNetwork] = WeakKeyDictionary()
 def build_network(
     grid: object, cfg: WirelessConfig | None = None, seed: int = 0
 ) -> WirelessNetwork:
-    """NetworkView for a map (GridMap or (H, W) bool array), cached per (map, config, seed)."""
+    """D-Net for this grid: the NetworkView of a map (GridMap or (H, W) bool array).
+
+    The one builder every layer calls (the env's pool maps, evaluation's SINR maps and link
+    metrics, the plot CLI). ``cfg=None`` is ``WirelessConfig()``: the map family's default
+    deployment. Cached per (map content, config, seed), so callers never keep their own copy.
+    """
     twin = get_twin(grid, cfg, seed)
     net = _NETWORKS.get(twin)
     if net is None:
         net = _NETWORKS[twin] = WirelessNetwork(twin)
     return net
+
+
+@dataclass(frozen=True, eq=False)
+class GridNetworkBuilder:
+    """``builder(grid, seed) -> build_network(grid, cfg, seed)``, as the env takes it.
+
+    A picklable object rather than a closure, so an env built with it can go to a worker
+    process. ``cache_key`` lets the env keep the link tables it derives per (map, key, seed).
+
+    Attributes:
+        cfg: D-Net parameters; None = ``WirelessConfig()``.
+        seed: a fixed network seed that replaces the env's per-pool-map seed (the evaluation
+            measures every policy on the network of its ``wireless_seed``); None = the env's.
+    """
+
+    cfg: WirelessConfig | None = None
+    seed: int | None = None
+
+    def __call__(self, grid: object, seed: int = 0) -> WirelessNetwork:
+        return build_network(grid, self.cfg, seed if self.seed is None else self.seed)
+
+    @property
+    def cache_key(self) -> str:
+        """The config's canonical key, plus the fixed seed when there is one."""
+        key = (self.cfg if self.cfg is not None else WirelessConfig()).cache_key()
+        return key if self.seed is None else f"{key}|seed={self.seed}"

@@ -1,5 +1,7 @@
 """SINR heat map with sites, sector boresights and blackout cells (matplotlib imported lazily).
 
+Cells take D-Net's one palette over its fixed SINR range (``panama.wireless.palette``).
+
 python -m panama.wireless.plot --map warehouse-10-20-10-2-1 --out docs/img/sinr_warehouse.png
 """
 
@@ -12,7 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from panama.wireless.config import WirelessConfig
-from panama.wireless.twin import NetworkTwin, get_twin
+from panama.wireless.network import build_network
+from panama.wireless.palette import sinr_colorbar, sinr_rgb
+from panama.wireless.twin import NetworkTwin
 
 
 def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> Path:
@@ -21,7 +25,6 @@ def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> P
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
 
     dep = twin.deployment
     cell = dep.cell_size_m
@@ -43,17 +46,8 @@ def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> P
     aspect = (y_hi - y_lo) / (x_hi - x_lo)
     fig_w = 11.0
     fig, ax = plt.subplots(figsize=(fig_w, max(3.5, fig_w * aspect * 0.9 + 1.2)), dpi=130)
-    sinr = np.ma.masked_where(~twin.free, twin.sinr_db)
-    lo, hi = twin.cfg.sinr_norm.lo_db, twin.cfg.sinr_norm.hi_db
-    img = ax.imshow(
-        sinr, cmap="viridis", vmin=lo, vmax=hi, extent=(0, w, h, 0), interpolation="nearest"
-    )
-    ax.imshow(
-        np.where(twin.free, np.nan, 1.0),
-        cmap=ListedColormap(["#5a5a5a"]),
-        extent=(0, w, h, 0),
-        interpolation="nearest",
-    )
+    rgb = sinr_rgb(~twin.free, sinr_db=twin.sinr_db)
+    ax.imshow(rgb, extent=(0, w, h, 0), interpolation="nearest")
     br, bc = np.nonzero(twin.blackout)
     ax.scatter(
         bc + 0.5,
@@ -61,7 +55,7 @@ def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> P
         marker="x",
         s=4,
         linewidths=0.5,
-        c="#ff3030",
+        c="black",  # readable on the palette's dark-red end and on the legend
         label=f"blackout (SINR < {twin.cfg.kappa_db:g} dB)",
     )
     bore = np.radians(np.asarray(dep.sector_boresights_deg, dtype=np.float64))
@@ -92,7 +86,7 @@ def plot_twin(twin: NetworkTwin, out: str | Path, title: str | None = None) -> P
         ),
         fontsize=9,
     )
-    fig.colorbar(img, ax=ax, label="SINR [dB]", fraction=0.03, pad=0.02)
+    sinr_colorbar(fig, ax, fraction=0.03, pad=0.02)
     if any(far for _, far in shown):
         ax.plot([], [], "^", c="white", mec="black", label="site (far ones drawn off-scale)")
     ax.legend(loc="lower right", fontsize=7, markerscale=1.5, framealpha=0.8)
@@ -126,7 +120,7 @@ def main(argv: list[str] | None = None) -> None:
             cfg = replace(cfg, pathloss=replace(cfg.pathloss, scenario=args.scenario))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        twin = get_twin(make_map(args.map, seed=args.seed), cfg, args.seed)
+        twin = build_network(make_map(args.map, seed=args.seed), cfg, args.seed).twin
     path = plot_twin(twin, args.out)
     print(f"wrote {path}")
 
