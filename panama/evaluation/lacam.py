@@ -25,6 +25,7 @@ from panama.evaluation.baselines import PlanResult
 from panama.evaluation.pibt import Problem, Workspace, prepare
 from panama.evaluation.pibt_kernels import set_new_config
 from panama.maps.grid import GridMap
+from panama.utils.warmup import swap_instance, warm_up
 
 # sum_of_loss (lacam3's SoC objective): per step, count the agents not resting on their goal
 # (an agent that waits on its goal and leaves later is not charged for the wait, unlike SoC).
@@ -244,17 +245,13 @@ def _first_solution_stats(configs: np.ndarray | None, goal: np.ndarray) -> dict[
     return {"first_makespan": len(configs) - 1, "first_soc": int(arrival.sum())}
 
 
-_WARM = False
-
-
 def warmup() -> None:
     """Compile (or load from numba's cache) every kernel once per process, off the clock."""
-    global _WARM
-    if _WARM:
-        return
-    _WARM = True
-    blocked = np.zeros((2, 3), dtype=bool)
-    problem = prepare(blocked, np.array([[0, 0], [0, 2]]), np.array([[0, 2], [0, 0]]))
+    warm_up("lacam", _compile)
+
+
+def _compile() -> None:
+    problem = prepare(*swap_instance())
     for objective in OBJECTIVES:
         search = LaCAMSearch(
             problem,

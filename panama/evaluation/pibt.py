@@ -28,6 +28,7 @@ from panama.evaluation.pibt_kernels import (
 )
 from panama.maps.grid import GridMap, as_blocked
 from panama.planning import UNREACHABLE, distance_fields
+from panama.utils.warmup import swap_instance, warm_up
 
 NET_TIE_WEIGHT = 0.9  # share of the [0, 1) tie-break taken by (1 - sinr) in network-aware runs
 
@@ -201,17 +202,13 @@ def plan_pibt(
     )
 
 
-_WARM = False
-
-
 def warmup() -> None:
     """Compile (or load from numba's cache) the kernels once per process, off the clock."""
-    global _WARM
-    if _WARM:
-        return
-    _WARM = True
-    blocked = np.zeros((2, 3), dtype=bool)
-    problem = prepare(blocked, np.array([[0, 0], [0, 2]]), np.array([[0, 2], [0, 0]]))
+    warm_up("pibt", _compile)
+
+
+def _compile() -> None:
+    problem = prepare(*swap_instance())
     for swap in (False, True):
         run_pibt(problem, seed=0, max_steps=8, time_limit_s=60.0, swap=swap)
 

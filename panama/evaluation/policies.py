@@ -12,6 +12,7 @@ import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ import numpy as np
 from panama.evaluation.baselines import available_planners, get_planner
 from panama.evaluation.instances import Instance
 from panama.evaluation.links import sinr_map
+from panama.utils.warmup import swap_instance, warm_up
 
 RANDOM = "random"
 CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt")
@@ -115,17 +117,13 @@ def resolve_policies(entries: Sequence[str]) -> list[PolicySpec]:
     return specs
 
 
-_WARMED: set[str] = set()
-
-
 def _warm_up(name: str) -> None:
     """Run a planner once on a tiny instance so numba compilation is not timed."""
-    if name in _WARMED:
-        return
-    _WARMED.add(name)
-    blocked = np.zeros((3, 3), dtype=bool)
-    starts, goals = np.array([[0, 0], [2, 2]]), np.array([[2, 2], [0, 0]])
-    get_planner(name)(blocked, starts, goals, time_limit_s=1.0, seed=0, max_steps=20)
+    warm_up(("planner", name), partial(_plan_tiny, name))
+
+
+def _plan_tiny(name: str) -> None:
+    get_planner(name)(*swap_instance((3, 3)), time_limit_s=1.0, seed=0, max_steps=20)
 
 
 def run_planner(
