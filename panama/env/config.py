@@ -12,17 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-
-def _number(owner: str, name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{owner}.{name} must be a finite number, got {value!r}")
-    return float(value)
-
-
-def _int(owner: str, name: str, value: Any, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-        raise ValueError(f"{owner}.{name} must be an int >= {lo}, got {value!r}")
-    return value
+from panama.utils.validate import require_bool, require_int, require_number, require_range
 
 
 @dataclass
@@ -51,11 +41,9 @@ class RewardConfig:
     def __post_init__(self) -> None:
         for name in ("goal", "time", "collision", "pbrs_beta", "gamma", "path_conflict",
                      "network"):
-            _number("RewardConfig", name, getattr(self, name))
-        if not 0.0 < self.gamma <= 1.0:
-            raise ValueError(f"RewardConfig.gamma must be in (0, 1], got {self.gamma}")
-        if self.pbrs_beta < 0.0:
-            raise ValueError(f"RewardConfig.pbrs_beta must be >= 0, got {self.pbrs_beta}")
+            require_number(f"RewardConfig.{name}", getattr(self, name))
+        require_range("RewardConfig.gamma", self.gamma, 0.0, 1.0, "(]")
+        require_number("RewardConfig.pbrs_beta", self.pbrs_beta, nonneg=True)
 
 
 @dataclass
@@ -126,24 +114,14 @@ class EnvConfig:
         owner = "EnvConfig"
         if not isinstance(self.map, str) or not self.map:
             raise ValueError(f"{owner}.map must be a family name or a .map path, got {self.map!r}")
-        _int(owner, "num_agents", self.num_agents, 1)
-        _int(owner, "max_steps", self.max_steps, 1)
-        _int(owner, "fov_radius", self.fov_radius, 1)
-        _int(owner, "waypoints", self.waypoints, 1)
-        _int(owner, "comm_steps", self.comm_steps, 1)
-        _int(owner, "map_pool_size", self.map_pool_size, 1)
-        _int(owner, "seed", self.seed, 0)
-        _int(owner, "field_cache_mb", self.field_cache_mb, 1)
-        if _number(owner, "comm_range_factor", self.comm_range_factor) < 0:
-            raise ValueError(f"{owner}.comm_range_factor must be >= 0, got {self.comm_range_factor}")
-        if not 0.0 <= _number(owner, "swap_fraction", self.swap_fraction) <= 1.0:
-            raise ValueError(f"{owner}.swap_fraction must be in [0, 1], got {self.swap_fraction}")
-        if not 0.0 <= _number(owner, "uniform_fraction", self.uniform_fraction) <= 1.0:
-            raise ValueError(
-                f"{owner}.uniform_fraction must be in [0, 1], got {self.uniform_fraction}"
-            )
-        if not isinstance(self.network, bool):
-            raise ValueError(f"{owner}.network must be a bool, got {self.network!r}")
+        for name, lo in (("num_agents", 1), ("max_steps", 1), ("fov_radius", 1),
+                         ("waypoints", 1), ("comm_steps", 1), ("map_pool_size", 1),
+                         ("seed", 0), ("field_cache_mb", 1)):
+            require_int(f"{owner}.{name}", getattr(self, name), lo)
+        require_number(f"{owner}.comm_range_factor", self.comm_range_factor, nonneg=True)
+        require_range(f"{owner}.swap_fraction", self.swap_fraction, 0.0, 1.0)
+        require_range(f"{owner}.uniform_fraction", self.uniform_fraction, 0.0, 1.0)
+        require_bool(f"{owner}.network", self.network)
         if isinstance(self.reward, Mapping):
             self.reward = RewardConfig(**self.reward)
         if not isinstance(self.reward, RewardConfig):

@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from panama.utils.validate import require_int, require_number, require_range
+
 DEFAULT_FAMILY = "random-32-32-10"
 
 
@@ -49,12 +51,9 @@ class InstancesConfig:
     swap_fraction: float = 1.0
 
     def __post_init__(self) -> None:
-        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
-            raise ValueError(f"instances.count must be an int >= 1, got {self.count!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"instances.seed must be an int >= 0, got {self.seed!r}")
-        if not 0.0 <= float(self.swap_fraction) <= 1.0:
-            raise ValueError(f"instances.swap_fraction must be in [0, 1], got {self.swap_fraction}")
+        require_int("instances.count", self.count, 1)
+        require_int("instances.seed", self.seed, 0)
+        require_range("instances.swap_fraction", self.swap_fraction, 0.0, 1.0)
 
 
 @dataclass
@@ -139,13 +138,10 @@ class EvalConfig:
             ("animation_max_frames", 2),
             ("wireless_seed", 0),
         ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-                raise ValueError(f"{name} must be an int >= {lo}, got {value!r}")
+            require_int(name, getattr(self, name), lo)
         if self.scenario_limit is not None and self.scenario_limit < 1:
             raise ValueError(f"scenario_limit must be >= 1 or null, got {self.scenario_limit}")
-        if not float(self.time_limit_s) > 0:
-            raise ValueError(f"time_limit_s must be > 0, got {self.time_limit_s}")
+        require_number("time_limit_s", self.time_limit_s, positive=True)
 
     @property
     def family(self) -> str | None:

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import torch
 from torch import nn
 
+from panama.utils.validate import require_in, require_int
+
 _ACTIVATIONS: dict[str, Callable[[], nn.Module]] = {
     "relu": nn.ReLU,
     "elu": nn.ELU,
@@ -54,10 +56,8 @@ class QNetConfig:
             raise ValueError("model.conv_channels and model.conv_strides must have equal lengths")
         if not self.conv_channels or not self.vector_hidden:
             raise ValueError("both streams need at least one layer")
-        if self.activation not in _ACTIVATIONS:
-            raise ValueError(f"model.activation must be one of {sorted(_ACTIVATIONS)}")
-        if self.num_actions < 1:
-            raise ValueError("model.num_actions must be positive")
+        require_in("model.activation", self.activation, sorted(_ACTIVATIONS))
+        require_int("model.num_actions", self.num_actions, 1)
 
 
 def _conv_out(size: int, stride: int) -> int:

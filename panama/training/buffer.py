@@ -28,6 +28,7 @@ from torchrl.data.replay_buffers.writers import TensorDictRoundRobinWriter
 from panama.models.policy import ObservationShape
 from panama.training.compact import CompactObservations
 from panama.training.transitions import EXPERT
+from panama.utils.validate import require_in, require_int
 
 PRIORITY_KEY = "td_error"
 
@@ -62,14 +63,11 @@ class BufferConfig:
     vector_dtype: str = "float16"
 
     def __post_init__(self) -> None:
-        if self.capacity < 1:
-            raise ValueError("buffer.capacity must be positive")
+        require_int("buffer.capacity", self.capacity, 1)
         if not 0.0 <= self.beta_init <= self.beta_end <= 1.0:
             raise ValueError("need 0 <= buffer.beta_init <= buffer.beta_end <= 1")
-        if self.storage not in STORAGES:
-            raise ValueError(f"buffer.storage must be one of {sorted(STORAGES)}")
-        if self.vector_dtype not in ("float16", "float32"):
-            raise ValueError("buffer.vector_dtype must be float16 or float32")
+        require_in("buffer.storage", self.storage, sorted(STORAGES))
+        require_in("buffer.vector_dtype", self.vector_dtype, ("float16", "float32"))
 
 
 class ProtectedPrefixWriter(TensorDictRoundRobinWriter):

@@ -24,6 +24,7 @@ from tensordict.nn import TensorDictSequential
 
 from panama.env import EnvConfig
 from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_policy
+from panama.utils.validate import require_int, require_number
 
 FORMAT_VERSION = 1
 LAST = "last.pt"
@@ -42,8 +43,8 @@ class CheckpointConfig:
     interval_minutes: float = 10.0
 
     def __post_init__(self) -> None:
-        if self.interval_agent_steps < 0 or self.interval_minutes < 0:
-            raise ValueError("checkpoint intervals must be >= 0")
+        require_int("checkpoint.interval_agent_steps", self.interval_agent_steps, 0)
+        require_number("checkpoint.interval_minutes", self.interval_minutes, nonneg=True)
 
 
 def rng_state() -> dict[str, Any]:

@@ -27,6 +27,7 @@ from torchrl.collectors import BaseCollector, Collector, MultiAsyncCollector, Mu
 from torchrl.envs import EnvBase, RewardSum, TransformedEnv
 
 from panama.env import EnvConfig, keys, make_env
+from panama.utils.validate import require_in, require_int
 
 EPISODE_REWARD = (keys.AGENTS, "episode_reward")  # (*B, N, 1) running per-agent return
 
@@ -60,14 +61,12 @@ class CollectorConfig:
     start_method: str = "spawn"
 
     def __post_init__(self) -> None:
-        if self.kind not in COLLECTORS:
-            raise ValueError(f"collector.kind must be one of {sorted(COLLECTORS)}")
-        if min(self.num_workers, self.envs_per_worker, self.weight_sync_interval) < 1:
-            raise ValueError("collector.num_workers, envs_per_worker, weight_sync_interval >= 1")
+        require_in("collector.kind", self.kind, sorted(COLLECTORS))
+        for name in ("num_workers", "envs_per_worker", "weight_sync_interval"):
+            require_int(f"collector.{name}", getattr(self, name), 1)
         if self.frames_per_batch < self.envs_per_worker:
             raise ValueError("collector.frames_per_batch must be >= collector.envs_per_worker")
-        if self.start_method not in ("spawn", "fork", "forkserver"):
-            raise ValueError("collector.start_method must be spawn, fork or forkserver")
+        require_in("collector.start_method", self.start_method, ("spawn", "fork", "forkserver"))
 
 
 def make_train_env(

@@ -21,6 +21,7 @@ from panama.training.curriculum import CurriculumConfig
 from panama.training.demos import DemoConfig
 from panama.training.loss import AlgoConfig, OptimConfig
 from panama.training.run_logger import LoggerConfig
+from panama.utils.validate import require_int
 
 
 def _training_env() -> EnvConfig:
@@ -67,8 +68,8 @@ class TrainConfig:
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
 
     def __post_init__(self) -> None:
-        if self.total_agent_steps < 0 or self.threads < 0:
-            raise ValueError("total_agent_steps and threads must be >= 0")
+        require_int("total_agent_steps", self.total_agent_steps, 0)
+        require_int("threads", self.threads, 0)
         if self.env.reward.gamma != self.algo.gamma:
             raise ValueError(
                 f"env.reward.gamma={self.env.reward.gamma} (PBRS) must equal "

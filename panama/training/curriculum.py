@@ -28,6 +28,7 @@ from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
 from panama.env import EnvConfig, keys, pool_map_seeds
+from panama.utils.validate import require_int, require_range
 
 
 @dataclass
@@ -95,17 +96,10 @@ class CurriculumConfig:
             raise ValueError(
                 f"curriculum.start_stage={self.start_stage} must be in [0, {self.last_stage}]"
             )
-        if not 0.0 < self.threshold <= 1.0:
-            raise ValueError("curriculum.threshold must be in (0, 1]")
-        if self.eval_interval_agent_steps < 1 or self.eval_episodes < 1:
-            raise ValueError("curriculum.eval_interval_agent_steps, eval_episodes must be >= 1")
-        if self.heldout_episodes < 0:
-            raise ValueError(
-                f"curriculum.heldout_episodes must be >= 0, got {self.heldout_episodes}"
-            )
-        for name in ("eval_seed", "heldout_seed"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"curriculum.{name} must be >= 0, got {getattr(self, name)}")
+        require_range("curriculum.threshold", self.threshold, 0.0, 1.0, "(]")
+        for name, lo in (("eval_interval_agent_steps", 1), ("eval_episodes", 1),
+                         ("heldout_episodes", 0), ("eval_seed", 0), ("heldout_seed", 0)):
+            require_int(f"curriculum.{name}", getattr(self, name), lo)
         if abs(self.heldout_seed - self.eval_seed) < len(self.stages):
             raise ValueError(
                 f"curriculum.heldout_seed={self.heldout_seed} must be at least "

@@ -38,6 +38,7 @@ from panama.env import keys as K
 from panama.models.policy import ACTION_VALUE, CHOSEN_ACTION_VALUE
 from panama.training.precision import autocast
 from panama.training.transitions import DISCOUNT, EXPERT
+from panama.utils.validate import require_in, require_int, require_number, require_range
 
 _NEXT_SPATIAL = ("next", *K.SPATIAL)
 _NEXT_VECTOR = ("next", *K.VECTOR)
@@ -89,20 +90,16 @@ class AlgoConfig:
     eps_anneal_agent_steps: int = 2_000_000
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.gamma <= 1.0:
-            raise ValueError("algo.gamma must be in (0, 1]")
-        if not 0.0 < self.tau <= 1.0:
-            raise ValueError("algo.tau must be in (0, 1]")
-        if self.loss_function not in _LOSSES:
-            raise ValueError(f"algo.loss_function must be one of {sorted(_LOSSES)}")
-        if self.precision not in ("auto", "bf16", "fp32"):
-            raise ValueError("algo.precision must be auto, bf16 or fp32")
-        if self.n_step < 1:
-            raise ValueError(f"algo.n_step must be >= 1, got {self.n_step}")
+        require_range("algo.gamma", self.gamma, 0.0, 1.0, "(]")
+        require_range("algo.tau", self.tau, 0.0, 1.0, "(]")
+        require_in("algo.loss_function", self.loss_function, sorted(_LOSSES))
+        require_in("algo.precision", self.precision, ("auto", "bf16", "fp32"))
+        require_int("algo.n_step", self.n_step, 1)
         if not 0.0 <= self.eps_end <= self.eps_init <= 1.0:
             raise ValueError("need 0 <= algo.eps_end <= algo.eps_init <= 1")
-        if self.batch_size < 1 or self.replay_ratio <= 0 or self.eps_anneal_agent_steps < 1:
-            raise ValueError("algo.batch_size, replay_ratio, eps_anneal_agent_steps must be > 0")
+        require_int("algo.batch_size", self.batch_size, 1)
+        require_number("algo.replay_ratio", self.replay_ratio, positive=True)
+        require_int("algo.eps_anneal_agent_steps", self.eps_anneal_agent_steps, 1)
 
 
 @dataclass
@@ -129,14 +126,12 @@ class OptimConfig:
     max_grad_norm: float = 1.0
 
     def __post_init__(self) -> None:
-        if self.name not in OPTIMIZERS:
-            raise ValueError(f"optim.name must be one of {sorted(OPTIMIZERS)}")
-        if self.lr_scaling not in _LR_RULES:
-            raise ValueError(f"optim.lr_scaling must be one of {sorted(_LR_RULES)}")
-        if self.lr <= 0 or self.max_grad_norm <= 0 or self.weight_decay < 0:
-            raise ValueError("optim.lr and max_grad_norm must be > 0, weight_decay >= 0")
-        if self.reference_batch < 1:
-            raise ValueError("optim.reference_batch must be >= 1")
+        require_in("optim.name", self.name, sorted(OPTIMIZERS))
+        require_in("optim.lr_scaling", self.lr_scaling, sorted(_LR_RULES))
+        require_number("optim.lr", self.lr, positive=True)
+        require_number("optim.max_grad_norm", self.max_grad_norm, positive=True)
+        require_number("optim.weight_decay", self.weight_decay, nonneg=True)
+        require_int("optim.reference_batch", self.reference_batch, 1)
 
     def scaled_lr(self, batch_size: int) -> float:
         """The learning rate for ``batch_size`` under ``lr_scaling``."""

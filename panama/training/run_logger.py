@@ -18,6 +18,8 @@ from typing import Any
 
 from torchrl.record.loggers import Logger, get_logger
 
+from panama.utils.validate import require_in, require_int
+
 log = logging.getLogger("panama.training")
 
 
@@ -45,10 +47,9 @@ class LoggerConfig:
         unknown = set(self.backends) - set(BACKENDS)
         if unknown:
             raise ValueError(f"logger.backends: unknown {sorted(unknown)}; known {BACKENDS}")
-        if self.wandb_mode not in ("offline", "online", "disabled"):
-            raise ValueError("logger.wandb_mode must be offline, online or disabled")
-        if self.log_interval_batches < 1 or self.episode_window < 1:
-            raise ValueError("logger.log_interval_batches and episode_window must be >= 1")
+        require_in("logger.wandb_mode", self.wandb_mode, ("offline", "online", "disabled"))
+        require_int("logger.log_interval_batches", self.log_interval_batches, 1)
+        require_int("logger.episode_window", self.episode_window, 1)
 
 
 BACKENDS = ("csv", "wandb", "tensorboard")

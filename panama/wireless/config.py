@@ -2,45 +2,25 @@
 
 The dataclasses are plain (not frozen) so Hydra/OmegaConf can merge overrides into them; the twin
 never writes into them. Lists rather than tuples for the same reason (OmegaConf has no nested
-tuples). `__post_init__` rejects bad values with a ValueError naming the field.
+tuples). `__post_init__` rejects bad values with a ValueError naming the field
+(``panama.utils.validate``).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import numbers
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from panama.wireless.link import CQI_THRESHOLDS_DB, KAPPA_DB, RATE_TABLES
+from panama.utils.validate import require_in, require_int, require_number, require_range
+from panama.wireless.link import CQI_THRESHOLDS_DB, KAPPA_DB, RATE_TABLES, SINR_RANGE_DB
 from panama.wireless.pathloss import SCENARIOS
 
 LOS_MODES = ("raycast", "all_los", "all_nlos", "stochastic")
 EXPOSURE_MODES = ("full", "quantized", "coarse")
 SINR_NORM_MODES = ("fixed", "minmax")
-
-
-def _check_finite(
-    owner: str,
-    name: str,
-    value: Any,
-    *,
-    positive: bool = False,
-    nonneg: bool = False,
-    allow_inf: bool = False,
-) -> None:
-    where = f"{owner}.{name}"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{where} must be a number, got {value!r}")
-    v = float(value)
-    if math.isnan(v) or (math.isinf(v) and not allow_inf):
-        raise ValueError(f"{where} must be a finite number, got {value!r}")
-    if positive and not v > 0:
-        raise ValueError(f"{where} must be > 0, got {value!r}")
-    if nonneg and not v >= 0:
-        raise ValueError(f"{where} must be >= 0, got {value!r}")
 
 
 def _coerce(value: Any, cls: type) -> Any:
@@ -75,12 +55,12 @@ class DeploymentConfig:
             if isinstance(site, str) or not hasattr(site, "__len__") or len(site) != 2:
                 raise ValueError(f"{owner}.sites[{i}] must be (x_m, y_m), got {site!r}")
             for v in site:
-                _check_finite(owner, f"sites[{i}]", v)
+                require_number(f"{owner}.sites[{i}]", v)
         if len(self.sector_boresights_deg) == 0:
             raise ValueError(f"{owner}.sector_boresights_deg must list at least one sector")
         for i, b in enumerate(self.sector_boresights_deg):
-            _check_finite(owner, f"sector_boresights_deg[{i}]", b)
-        _check_finite(owner, "cell_size_m", self.cell_size_m, positive=True)
+            require_number(f"{owner}.sector_boresights_deg[{i}]", b)
+        require_number(f"{owner}.cell_size_m", self.cell_size_m, positive=True)
         # Canonical floats, so equal layouts give equal cache keys whatever their spelling.
         self.sites = [[float(x), float(y)] for x, y in self.sites]
         self.sector_boresights_deg = [float(b) for b in self.sector_boresights_deg]
@@ -107,11 +87,11 @@ class AntennaConfig:
 
     def __post_init__(self) -> None:
         for name in ("g_max_dbi", "tilt_deg"):
-            _check_finite("AntennaConfig", name, getattr(self, name))
+            require_number(f"AntennaConfig.{name}", getattr(self, name))
         for name in ("phi3_deg", "theta3_deg"):
-            _check_finite("AntennaConfig", name, getattr(self, name), positive=True)
+            require_number(f"AntennaConfig.{name}", getattr(self, name), positive=True)
         for name in ("am_db", "slav_db"):
-            _check_finite("AntennaConfig", name, getattr(self, name), nonneg=True)
+            require_number(f"AntennaConfig.{name}", getattr(self, name), nonneg=True)
 
 
 @dataclass
@@ -130,18 +110,14 @@ class PathlossConfig:
     clutter_height_m: float | None = None
 
     def __post_init__(self) -> None:
-        if self.scenario not in SCENARIOS:
-            raise ValueError(
-                f"PathlossConfig.scenario must be one of {sorted(SCENARIOS)}, got {self.scenario!r}"
-            )
+        require_in("PathlossConfig.scenario", self.scenario, sorted(SCENARIOS))
         for name in ("building_h_m", "street_w_m"):
-            _check_finite("PathlossConfig", name, getattr(self, name), positive=True)
+            require_number(f"PathlossConfig.{name}", getattr(self, name), positive=True)
         for name in ("d_clutter_m", "clutter_height_m"):
             if getattr(self, name) is not None:
-                _check_finite("PathlossConfig", name, getattr(self, name), positive=True)
-        rho = self.clutter_density
-        if rho is not None and (not isinstance(rho, int | float) or not 0.0 < rho < 1.0):
-            raise ValueError(f"PathlossConfig.clutter_density must be in (0, 1), got {rho!r}")
+                require_number(f"PathlossConfig.{name}", getattr(self, name), positive=True)
+        if self.clutter_density is not None:
+            require_range("PathlossConfig.clutter_density", self.clutter_density, 0.0, 1.0, "()")
 
     def model_params(self) -> dict[str, float]:
         """Keyword parameters for `pathloss_db` / `los_probability`."""
@@ -167,14 +143,11 @@ class ShadowingConfig:
     def __post_init__(self) -> None:
         owner = "ShadowingConfig"
         for name in ("sigma_los_db", "sigma_nlos_db"):
-            _check_finite(owner, name, getattr(self, name), nonneg=True)
+            require_number(f"{owner}.{name}", getattr(self, name), nonneg=True)
         for name in ("dcorr_los_m", "dcorr_nlos_m"):
-            _check_finite(owner, name, getattr(self, name), positive=True)
-        _check_finite(owner, "inter_site_rho", self.inter_site_rho)
-        if not 0.0 <= self.inter_site_rho < 1.0:
-            raise ValueError(f"{owner}.inter_site_rho must be in [0, 1), got {self.inter_site_rho}")
-        if not isinstance(self.embed_pad, int) or self.embed_pad < 2:
-            raise ValueError(f"{owner}.embed_pad must be an int >= 2, got {self.embed_pad!r}")
+            require_number(f"{owner}.{name}", getattr(self, name), positive=True)
+        require_range(f"{owner}.inter_site_rho", self.inter_site_rho, 0.0, 1.0, "[)")
+        require_int(f"{owner}.embed_pad", self.embed_pad, 2)
 
 
 @dataclass
@@ -182,16 +155,13 @@ class SinrNormConfig:
     """Normalised SINR: fixed [lo, hi] dB (default −10..30, stationary) or per-map min–max."""
 
     mode: str = "fixed"
-    lo_db: float = -10.0
-    hi_db: float = 30.0
+    lo_db: float = SINR_RANGE_DB[0]
+    hi_db: float = SINR_RANGE_DB[1]
 
     def __post_init__(self) -> None:
-        if self.mode not in SINR_NORM_MODES:
-            raise ValueError(
-                f"SinrNormConfig.mode must be one of {SINR_NORM_MODES}, got {self.mode!r}"
-            )
-        _check_finite("SinrNormConfig", "lo_db", self.lo_db)
-        _check_finite("SinrNormConfig", "hi_db", self.hi_db)
+        require_in("SinrNormConfig.mode", self.mode, SINR_NORM_MODES)
+        require_number("SinrNormConfig.lo_db", self.lo_db)
+        require_number("SinrNormConfig.hi_db", self.hi_db)
         if not self.hi_db > self.lo_db:
             raise ValueError(
                 f"SinrNormConfig.hi_db must exceed lo_db, got lo={self.lo_db}, hi={self.hi_db}"
@@ -207,14 +177,9 @@ class ExposureConfig:
     block: int = 4
 
     def __post_init__(self) -> None:
-        if self.mode not in EXPOSURE_MODES:
-            raise ValueError(
-                f"ExposureConfig.mode must be one of {EXPOSURE_MODES}, got {self.mode!r}"
-            )
-        if not isinstance(self.levels, int) or self.levels < 2:
-            raise ValueError(f"ExposureConfig.levels must be an int >= 2, got {self.levels!r}")
-        if not isinstance(self.block, int) or self.block < 1:
-            raise ValueError(f"ExposureConfig.block must be an int >= 1, got {self.block!r}")
+        require_in("ExposureConfig.mode", self.mode, EXPOSURE_MODES)
+        require_int("ExposureConfig.levels", self.levels, 2)
+        require_int("ExposureConfig.block", self.block, 1)
 
 
 @dataclass
@@ -259,22 +224,16 @@ class WirelessConfig:
         self.sinr_norm = _coerce(self.sinr_norm, SinrNormConfig)
         self.exposure = _coerce(self.exposure, ExposureConfig)
         for name in ("fc_hz", "bandwidth_hz", "h_bs_m", "h_ut_m", "raycast_step_cells"):
-            _check_finite(owner, name, getattr(self, name), positive=True)
+            require_number(f"{owner}.{name}", getattr(self, name), positive=True)
         for name in ("tx_power_dbm", "nf_ue_db", "nf_bs_db", "n0_dbm_hz", "kappa_db"):
-            _check_finite(owner, name, getattr(self, name))
-        _check_finite(owner, "penetration_loss_db", self.penetration_loss_db, nonneg=True)
-        _check_finite(
-            owner, "obstacle_height_m", self.obstacle_height_m, positive=True, allow_inf=True
+            require_number(f"{owner}.{name}", getattr(self, name))
+        require_number(f"{owner}.penetration_loss_db", self.penetration_loss_db, nonneg=True)
+        require_number(
+            f"{owner}.obstacle_height_m", self.obstacle_height_m, positive=True, allow_inf=True
         )
-        if self.los_mode not in LOS_MODES:
-            raise ValueError(f"{owner}.los_mode must be one of {LOS_MODES}, got {self.los_mode!r}")
-        if self.cqi_table not in RATE_TABLES:
-            raise ValueError(
-                f"{owner}.cqi_table must be one of {list(RATE_TABLES)}, got {self.cqi_table!r}"
-            )
-        _check_finite(owner, "rate_overhead", self.rate_overhead)
-        if not 0.0 <= self.rate_overhead < 1.0:
-            raise ValueError(f"{owner}.rate_overhead must be in [0, 1), got {self.rate_overhead}")
+        require_in(f"{owner}.los_mode", self.los_mode, LOS_MODES)
+        require_in(f"{owner}.cqi_table", self.cqi_table, list(RATE_TABLES))
+        require_range(f"{owner}.rate_overhead", self.rate_overhead, 0.0, 1.0, "[)")
         if self.raycast_step_cells > 0.5:
             raise ValueError(
                 f"{owner}.raycast_step_cells must be <= 0.5 cell, got {self.raycast_step_cells}"
