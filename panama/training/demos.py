@@ -1,11 +1,10 @@
 """Expert demonstrations for DQfD: the project's planners, executed step by step in PanamaEnv.
 
-A demonstration is not a planner's path written into the buffer: the planner's path becomes
-per-step actions, and those actions are stepped in a ``PanamaEnv`` built from the stage's own
-``EnvConfig``. So the instances are the training distribution (same generator, map family,
-starts and goals), and every observation, reward and flag is the env's own. After every step
-the env's agent cells must equal the plan's (plans are conflict-free and the env applies the
-standard MAPF rules, so they always do; a mismatch raises, it is never papered over).
+The instances come from a ``PanamaEnv`` built from the stage's own ``EnvConfig``, so they are
+the training distribution (same generator, map family, starts and goals); the planner's paths
+become actions that the env steps (``panama.training.demo_replay``), so every observation,
+reward and flag is the env's own. This module holds the ``demos`` config and
+:func:`expert_rollouts`, which plans and replays a stream of env batches.
 
 The result has the layout of ``env.rollout(..., break_when_any_done=False)`` for a bare
 PanamaEnv, ``[E, T]`` with E solved episodes and T the longest episode, plus ``"mask"`` (E, T)
@@ -13,15 +12,12 @@ bool for the steps that exist. Steps past an episode's terminal step are zeros (
 False), like TorchRL's ``split_trajectories`` padding; ``transitions.per_agent_transitions``
 reads the mask.
 
-Recovery demonstrations (``start_policy``): a Q-network pretrained on these demonstrations
-reaches states the planner never visits, typically static deadlocks (two agents pushing
-head-on into each other, an agent pushing into one parked on its goal), and ordinary
-demonstrations never show a way out (DAgger's covariate shift). So each row may first play the
-policy greedily from its reset for a random number of steps, or until no agent has moved for
-``DEADLOCK_STEPS`` steps; the planner then plans from the configuration reached and the replay
-starts there through ``PanamaEnv.set_state`` (a new episode: t = 0, first-arrival flags
-cleared). Only the expert part is returned; a row the policy solves first becomes an ordinary
-demonstration from its reset.
+Recovery demonstrations (``start_policy``): each row may first play a pretrained policy
+greedily from its reset, for a random number of steps or until it deadlocks
+(``panama.training.demo_starts``); the planner then plans from the configuration reached and
+the replay starts there through ``PanamaEnv.set_state`` (a new episode: t = 0, first-arrival
+flags cleared). Only the expert part is returned; a row the policy solves first becomes an
+ordinary demonstration from its reset.
 
 The planners live in ``panama.evaluation`` (the layer above training); they are imported
 lazily, only when demonstrations are made or a planner name is checked.
@@ -46,14 +42,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import TensorDict
 from tensordict.nn import TensorDictModuleBase
-from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
-from panama.env import EnvConfig, PanamaEnv, keys, make_env
-from panama.env.types import EnvState
-from panama.maps import ACTION_DELTAS
+from panama.env import EnvConfig, make_env
+from panama.training.demo_replay import PlanBatch, path_actions, plan_batch, replay_plans
+from panama.training.demo_starts import DEADLOCK_STEPS, EpisodeStarts, policy_starts, start_range
 from panama.training.transitions import MASK  # (E, T) bool: the step exists
+from panama.utils.validate import require_bool, require_in, require_int, require_number
 
 AUTO = "auto"
 # "auto" planners: with the network off, PIBT+swap ordered by the env's own dynamic priorities
@@ -65,15 +61,8 @@ AUTO = "auto"
 # pibt_net (no swap technique) leaves 1-2% of the warehouse N=8 instances unsolved, the hardest
 # ones, and dropping them would bias the demonstrations towards easy episodes.
 AUTO_PLANNER = {False: "pibt_swap_env", True: "lacam_net"}
-# A row whose agents all stood still this many consecutive steps is deadlocked: take its state.
-DEADLOCK_STEPS = 3
-# Planners that take the episode's tie-break permutation and order agents by the env's rule.
-ENV_PRIORITY_PLANNERS = frozenset({"pibt_swap_env"})
 # Give up after this many env batches per batch that would suffice if every row were solved.
 _MAX_BATCH_FACTOR = 4
-# (drow + 1) * 3 + (dcol + 1) -> action, -1 for moves that are not one of the five actions
-_ACTION_OF_CODE = np.full(9, -1, dtype=np.int64)
-_ACTION_OF_CODE[(ACTION_DELTAS[:, 0] + 1) * 3 + ACTION_DELTAS[:, 1] + 1] = np.arange(5)
 
 
 @dataclass
@@ -124,312 +113,22 @@ class DemoConfig:
     recovery_updates: int = 1000
 
     def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            raise ValueError(f"demos.enabled must be a bool, got {self.enabled!r}")
+        require_bool("demos.enabled", self.enabled)
         if self.planner != AUTO:
             from panama.evaluation.baselines import available_planners
 
-            if self.planner not in available_planners():
-                raise ValueError(
-                    f"demos.planner must be 'auto' or one of "
-                    f"{available_planners()}, got {self.planner!r}"
-                )
+            require_in("demos.planner", self.planner, [AUTO, *available_planners()])
         for name, lo in (("episodes", 1), ("seed", 0), ("pretrain_updates", 0),
                          ("recovery_episodes", 0), ("recovery_updates", 0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-                raise ValueError(f"demos.{name} must be an int >= {lo}, got {value!r}")
-        for name in ("time_limit_s", "margin", "margin_weight", "priority_bonus"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not (math.isfinite(value) and value >= 0)
-            ):
-                raise ValueError(f"demos.{name} must be a finite number >= 0, got {value!r}")
-        if self.time_limit_s <= 0:
-            raise ValueError(f"demos.time_limit_s must be > 0, got {self.time_limit_s}")
+            require_int(f"demos.{name}", getattr(self, name), lo)
+        for name in ("margin", "margin_weight", "priority_bonus"):
+            require_number(f"demos.{name}", getattr(self, name), nonneg=True)
+        require_number("demos.time_limit_s", self.time_limit_s, positive=True)
 
 
 def resolve_planner(planner: str, env_cfg: EnvConfig) -> str:
     """The registry name ``planner`` stands for in this env (``auto`` depends on the network)."""
     return AUTO_PLANNER[env_cfg.network] if planner == AUTO else planner
-
-
-def path_actions(paths: np.ndarray) -> np.ndarray:
-    """Actions that follow planned paths: (..., T+1, N, 2) (row, col) -> (..., T, N) int64.
-
-    Raises ValueError naming the first step and agent whose move is not one of the five actions.
-    """
-    paths = np.asarray(paths, dtype=np.int64)
-    delta = np.diff(paths, axis=-3)  # (..., T, N, 2)
-    code = (np.clip(delta[..., 0], -2, 2) + 1) * 3 + np.clip(delta[..., 1], -2, 2) + 1
-    bad = (np.abs(delta) > 1).any(-1)
-    actions = _ACTION_OF_CODE[np.where(bad, 0, code)]  # (..., T, N)
-    bad |= actions < 0
-    if bad.any():
-        *lead, t, agent = np.argwhere(bad)[0].tolist()
-        raise ValueError(
-            f"path {tuple(lead)} agent {agent} moves by {delta[tuple(lead)][t, agent]}"
-            f" at step {t + 1}: not a grid action"
-        )
-    return actions
-
-
-@dataclass
-class _Starts:
-    """Where the episodes of one env batch start: their resets, or where a policy left them.
-
-    Attributes:
-        cell: (B, N) int64 flat start cells.
-        goal: (B, N) int64 flat goal cells.
-        tiebreak: (B, N) int64 the episodes' own tie-break permutations (kept on replay, so
-            the env resolves conflicts as it did while the policy played).
-        map_id: (B,) int64 pool map of each row.
-        recovery: (B,) bool the row starts where the policy left it (else at its reset).
-        deadlock: (B,) bool ... because no agent had moved for ``DEADLOCK_STEPS`` steps.
-    """
-
-    cell: np.ndarray
-    goal: np.ndarray
-    tiebreak: np.ndarray
-    map_id: np.ndarray
-    recovery: np.ndarray
-    deadlock: np.ndarray
-
-    @classmethod
-    def of(cls, state: EnvState) -> _Starts:
-        """The env's current configuration (copied: the env replaces its tensors later)."""
-        b = state.cell.shape[0]
-        return cls(
-            cell=state.cell.cpu().numpy().copy(),
-            goal=state.goal.cpu().numpy().copy(),
-            tiebreak=state.tiebreak.cpu().numpy().copy(),
-            map_id=state.map_id.cpu().numpy().copy(),
-            recovery=np.zeros(b, dtype=bool),
-            deadlock=np.zeros(b, dtype=bool),
-        )
-
-    def install(self, env: PanamaEnv) -> TensorDictBase:
-        """Start every row's episode here (one ``set_state`` per pool map); the reset td."""
-        w = env.width
-        starts = np.stack(np.divmod(self.cell, w), -1)  # (B, N, 2) int64
-        goals = np.stack(np.divmod(self.goal, w), -1)  # (B, N, 2) int64
-        td = None
-        for m in np.unique(self.map_id).tolist():
-            rows = np.flatnonzero(self.map_id == m)
-            td = env.set_state(
-                starts[rows], goals[rows], self.tiebreak[rows], rows.tolist(), map_index=m
-            )
-        assert td is not None
-        return td  # set_state's output covers every row, whatever rows it set
-
-
-@dataclass
-class _Batch:
-    """The plans of one env reset of B rows, padded to the batch's longest episode T.
-
-    Attributes:
-        pos: (B, T+1, N, 2) int64 planned cells; unplanned/unsolved rows stay at their start.
-        goal: (B, N) int64 flat goal cells of the env's episodes (to recognise them on replay).
-        length: (B,) int64 steps until all agents first stand on their goals, 0 = not replayed.
-        unsolved: planned rows the planner did not solve within max_steps.
-    """
-
-    pos: np.ndarray
-    goal: np.ndarray
-    length: np.ndarray
-    unsolved: int
-
-    @property
-    def kept(self) -> np.ndarray:
-        """(E_b,) int64 the rows that are replayed, in order."""
-        return np.flatnonzero(self.length)
-
-
-def _plan_batch(
-    env: PanamaEnv,
-    planner: str,
-    need: int,
-    seeds: np.random.Generator,
-    time_limit_s: float,
-    start: _Starts,
-) -> _Batch:
-    """Plan the episodes starting at ``start`` on the env's maps, row by row, until ``need``
-    are solved."""
-    from panama.evaluation.baselines import get_planner
-
-    plan_fn, w = get_planner(planner), env.width
-    goal = start.goal  # (B, N) int64 flat
-    starts = np.stack(np.divmod(start.cell, w), -1)  # (B, N, 2) int64
-    goals = np.stack(np.divmod(goal, w), -1)  # (B, N, 2) int64
-    map_ids = start.map_id  # (B,)
-    pool = env.pool
-    sinr = None if env.links is None else env.links.exposed.cpu().numpy()  # (P, H, W) float32
-    plans: dict[int, np.ndarray] = {}
-    unsolved = 0
-    for r, m in enumerate(map_ids.tolist()):
-        if len(plans) == need:
-            break
-        extra = {"tiebreak": start.tiebreak[r]} if planner in ENV_PRIORITY_PLANNERS else {}
-        res = plan_fn(
-            pool[m],
-            starts[r],
-            goals[r],
-            time_limit_s=time_limit_s,
-            seed=int(seeds.integers(2**31 - 1)),
-            max_steps=env.max_steps,
-            sinr=None if sinr is None else sinr[m],
-            **extra,
-        )
-        paths = np.asarray(res.paths, dtype=np.int64)  # (T+1, N, 2)
-        on_goal = (paths == goals[r]).all(-1).all(-1)  # (T+1,)
-        if res.solved and on_goal[-1] and res.makespan <= env.max_steps:
-            plans[r] = paths[: int(on_goal.argmax()) + 1]  # the env ends at the first arrival
-        else:
-            unsolved += 1
-    length = np.zeros(len(map_ids), dtype=np.int64)
-    for r, paths in plans.items():
-        length[r] = max(1, len(paths) - 1)  # agents that start on their goals take one stay
-    pos = np.repeat(starts[:, None], int(length.max(initial=0)) + 1, axis=1)  # (B, T+1, N, 2)
-    for r, paths in plans.items():
-        pos[r, : len(paths)] = paths
-        pos[r, len(paths) :] = paths[-1]  # finished agents stay
-    return _Batch(pos, goal, length, unsolved)
-
-
-def _next_step(env: PanamaEnv, td: TensorDictBase) -> TensorDictBase:
-    """The next step's input: ``("next", ...)`` moved up, the env's other root keys kept."""
-    return step_mdp(
-        td,
-        keep_other=True,
-        exclude_action=True,
-        reward_keys=env.reward_keys,
-        done_keys=env.done_keys,
-        action_keys=env.action_keys,
-    )
-
-
-def _greedy_action(policy: TensorDictModuleBase, td: TensorDictBase) -> torch.Tensor:
-    """(B, N) int64 the policy's action, computed on the policy's device (a learner's policy may
-    sit on a GPU while the demonstration env runs on the CPU)."""
-    param = next(iter(policy.parameters()), None)
-    if param is None or param.device == td.device:
-        return policy(td).get(keys.ACTION)
-    return policy(td.to(param.device)).get(keys.ACTION).to(td.device)
-
-
-def _policy_starts(
-    env: PanamaEnv, td: TensorDictBase, policy: TensorDictModuleBase, steps: np.ndarray
-) -> _Starts:
-    """Play ``policy`` greedily from the reset ``td``; where each row then starts its demo.
-
-    Row r takes the configuration after ``steps[r]`` steps, or earlier, as soon as none of its
-    agents has moved for ``DEADLOCK_STEPS`` consecutive steps (a deadlock the policy would
-    never leave). A row whose agents all stand on their goals by then keeps its reset
-    configuration: an ordinary demonstration rather than an already solved one.
-    """
-    start = _Starts.of(env.state)
-    b = len(steps)
-    taken = np.zeros(b, dtype=bool)  # (B,) the row's start is decided
-    still = np.zeros(b, dtype=np.int64)  # (B,) consecutive steps no agent of the row moved
-    cell = start.cell.copy()  # (B, N) int64 flat, before the step
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        for t in range(1, int(steps.max()) + 1):
-            td.set(keys.ACTION, _greedy_action(policy, td))
-            td = env.step(td)
-            new = env.state.cell.cpu().numpy()  # (B, N) int64 flat
-            still = np.where((new != cell).any(1), 0, still + 1)
-            solved = env.state.on_goal.all(-1).cpu().numpy()  # (B,) bool
-            stuck = ~taken & ~solved & (still >= DEADLOCK_STEPS)
-            take = ~taken & ~solved & (stuck | (t == steps))
-            start.cell[take] = new[take]
-            start.recovery |= take
-            start.deadlock |= stuck
-            taken |= take | solved
-            if taken.all():
-                break
-            cell = new
-            td = _next_step(env, td)
-    return start
-
-
-def _start_range(start_steps: tuple[int, int] | None, max_steps: int) -> tuple[int, int]:
-    """The checked ``start_steps`` (default: the first half of an episode)."""
-    if start_steps is None:
-        return 1, max(1, max_steps // 2)
-    ok = isinstance(start_steps, tuple | list) and len(start_steps) == 2
-    ok = ok and all(isinstance(v, int) and not isinstance(v, bool) for v in start_steps)
-    if not ok or not 1 <= start_steps[0] <= start_steps[1] <= max_steps:
-        raise ValueError(
-            f"start_steps must be two ints lo, hi with 1 <= lo <= hi <= max_steps "
-            f"({max_steps}), got {start_steps!r}"
-        )
-    return int(start_steps[0]), int(start_steps[1])
-
-
-def _check_step(env: PanamaEnv, plan: _Batch, t: int, first: int) -> None:
-    """Raise if, after step t, a replayed row's agents are not on the plan's cells."""
-    live = (plan.length >= t) & (plan.length > 0)  # (B,) replayed rows whose step t exists
-    cell = env.state.cell.cpu().numpy()  # (B, N) int64 flat
-    expect = plan.pos[:, t, :, 0] * env.width + plan.pos[:, t, :, 1]  # (B, N) int64
-    wrong = (cell != expect) & live[:, None]
-    if t == 0:  # the replay's reset must give the planned episodes back
-        wrong |= (env.state.goal.cpu().numpy() != plan.goal) & live[:, None]
-    if wrong.any():
-        r, a = np.argwhere(wrong)[0].tolist()
-        e = first + int(np.searchsorted(plan.kept, r))
-        raise RuntimeError(
-            f"demonstration diverged from its plan: env row {r} (episode {e}), step {t}, agent "
-            f"{a}: env at {divmod(int(cell[r, a]), env.width)}, plan at "
-            f"{tuple(plan.pos[r, t, a].tolist())}"
-        )
-
-
-def _replay(
-    env: PanamaEnv,
-    td: TensorDictBase,
-    plan: _Batch,
-    out: TensorDict | None,
-    first: int,
-    shape: tuple[int, int],
-) -> TensorDict:
-    """Step the plan's actions from the reset ``td``; write the replayed rows into
-    ``out[first:first + E_b, :T_b]`` (allocated, zero-filled, from the first batch when None).
-
-    Whole-batch copies (one stack, one write per leaf) rather than per-step ones: on a busy
-    machine every mid-sized multi-threaded torch copy can stall for milliseconds.
-    """
-    actions = torch.from_numpy(path_actions(plan.pos)).to(env.device)  # (B, T_b, N) int64
-    frames: list[TensorDictBase] = []
-    _check_step(env, plan, 0, first)
-    for t in range(actions.shape[1]):
-        td.set(keys.ACTION, actions[:, t])
-        td = env.step(td)
-        _check_step(env, plan, t + 1, first)
-        frames.append(td)
-        td = _next_step(env, td)
-    steps: TensorDictBase = torch.stack(frames, dim=1)  # [B, T_b]
-    del frames
-    kept = torch.from_numpy(plan.kept)  # (E_b,)
-    if len(kept) < steps.shape[0]:
-        steps = steps[kept]  # [E_b, T_b]
-    length = torch.from_numpy(plan.length)[kept]  # (E_b,)
-    t_idx = torch.arange(steps.shape[1])
-    mask = t_idx < length[:, None]  # (E_b, T_b) bool
-    ended = steps.get(("next", keys.TERMINATED)).squeeze(-1).cpu() & mask  # (E_b, T_b) bool
-    wrong = (ended != (t_idx == length[:, None] - 1)).any(1).nonzero().flatten()
-    if len(wrong):
-        e = int(wrong[0])
-        raise RuntimeError(
-            f"episode {first + e}: the env's termination does not match the "
-            f"plan's makespan {int(length[e])}"
-        )
-    steps.masked_fill_(~mask.to(steps.device), 0)  # steps after the terminal one are padding
-    if out is None:  # the rollout layout, read from the env's own output
-        out = steps[0, 0].expand(*shape).clone().zero_()
-    out[first : first + len(kept), : steps.shape[1]] = steps
-    return out
 
 
 def expert_rollouts(
@@ -460,7 +159,7 @@ def expert_rollouts(
         progress: show a tqdm bar over solved episodes.
         start_policy: recovery demonstrations: a greedy policy (reads the env's TensorDict,
             writes ``("agents", "action")``, e.g. ``load_policy(...)[0]``) that each row plays
-            from its reset before the planner takes over (see ``_policy_starts``). None: every
+            from its reset before the planner takes over (see ``policy_starts``). None: every
             demonstration starts at a reset, exactly as without this option.
         start_steps: inclusive range the per-row number of policy steps is drawn from (seeded);
             default ``(1, max(1, max_steps // 2))``. Checked, but unused without
@@ -482,14 +181,14 @@ def expert_rollouts(
     """
     if episodes < 1 or batch < 1:
         raise ValueError(f"episodes and batch must be >= 1, got {episodes} and {batch}")
-    lo, hi = _start_range(start_steps, env_cfg.max_steps)
+    lo, hi = start_range(start_steps, env_cfg.max_steps)
     t0 = time.perf_counter()
     env = make_env(env_cfg, batch_size=[min(batch, episodes)], seed=seed)
     env_s, planner_s, policy_s = time.perf_counter() - t0, 0.0, 0.0
     seeds = np.random.default_rng([seed, 1])  # one planner seed per planned instance
     play = np.random.default_rng([seed, 2])  # the policy's steps per row (recovery only)
-    plans: list[_Batch] = []
-    starts: list[_Starts] = []
+    plans: list[PlanBatch] = []
+    starts: list[EpisodeStarts] = []
     solved = 0
     bar = None
     if progress:
@@ -502,14 +201,14 @@ def expert_rollouts(
         t0 = time.perf_counter()
         td = env.reset()
         if start_policy is None:
-            starts.append(_Starts.of(env.state))
+            starts.append(EpisodeStarts.of(env.state))
         else:
             t1 = time.perf_counter()
             steps = play.integers(lo, hi + 1, size=env.batch_size[0])  # (B,) int64
-            starts.append(_policy_starts(env, td, start_policy, steps))
+            starts.append(policy_starts(env, td, start_policy, steps))
             policy_s += time.perf_counter() - t1
         t1 = time.perf_counter()
-        plans.append(_plan_batch(env, planner, episodes - solved, seeds, time_limit_s, starts[-1]))
+        plans.append(plan_batch(env, planner, episodes - solved, seeds, time_limit_s, starts[-1]))
         planner_s += time.perf_counter() - t1
         env_s += t1 - t0
         solved += len(plans[-1].kept)
@@ -534,7 +233,7 @@ def expert_rollouts(
             # a policy's state is no reset: install it (the first _check_step verifies it)
             td = env.reset() if start_policy is None else start.install(env)
             if len(plan.kept):
-                out = _replay(env, td, plan, out, first, (solved, int(length.max())))
+                out = replay_plans(env, td, plan, out, first, (solved, int(length.max())))
                 first += len(plan.kept)
     assert out is not None
     out.set(MASK, torch.arange(out.shape[1]) < torch.from_numpy(length)[:, None])

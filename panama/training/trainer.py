@@ -1,10 +1,14 @@
 """The training run: components in TorchRL sota order, then the actor-learner loop per stage.
 
 Order (as in ``sota-implementations/dqn``): model -> loss -> target updater -> optimizer ->
-logger (once per run), then per curriculum stage: replay buffer -> collector -> loop. The loop
-body is :meth:`Trainer.train_iteration`; evaluation, graduation, logging and checkpoints happen
-around it in :meth:`Trainer._after_iteration`. Named timing blocks (``torchrl._utils.timeit``):
+logger (once per run), then per curriculum stage: replay buffer -> evaluation envs ->
+demonstrations and pretraining -> collector -> loop. The loop body is
+:meth:`Trainer.train_iteration`; evaluation, graduation, logging and checkpoints happen around
+it in :meth:`Trainer._after_iteration`. Named timing blocks (``torchrl._utils.timeit``):
 ``collect`` (waiting for the next batch), ``store``, ``learn``, ``sync``, ``eval``, ``checkpoint``.
+
+The pieces live beside it: ``stage_setup`` (what a stage builds), ``pretraining`` (DQfD's phase
+before collection), ``resume`` (what a checkpoint holds and when one is due).
 """
 
 from __future__ import annotations
@@ -12,8 +16,6 @@ from __future__ import annotations
 import logging
 import random
 import time
-from dataclasses import asdict
-from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -23,36 +25,22 @@ from tensordict import TensorDictBase
 from torchrl._utils import timeit
 from torchrl.collectors import BaseCollector
 
-from panama.env import EnvConfig, make_env
-from panama.training.buffer import make_replay_buffer
-from panama.training.checkpoint import (
-    LAST,
-    load_checkpoint,
-    model_payload,
-    observation_shape,
-    rng_state,
-    save_atomic,
-    set_rng_state,
-)
-from panama.training.collector import (
-    close_collector,
-    finished_episodes,
-    make_collector,
-    push_weights,
-    worker_seeds,
-)
+from panama.env import EnvConfig
+from panama.training.checkpoint import LAST, observation_shape, save_atomic
+from panama.training.collector import close_collector, finished_episodes, push_weights
 from panama.training.config import TrainConfig, flat_hparams
-from panama.training.curriculum import (
-    evaluation_map_seeds,
-    greedy_evaluation,
-    heldout_env_config,
-    shares_map,
-    stage_env_config,
-)
-from panama.training.demos import expert_rollouts, resolve_planner
+from panama.training.curriculum import greedy_evaluation, stage_env_config
 from panama.training.learner import Learner
+from panama.training.pretraining import pretrain, store_demonstrations
+from panama.training.resume import CheckpointClock, resume_run, run_payload
 from panama.training.run_logger import RunLogger, git_revision
 from panama.training.run_state import EpisodeStats, StopSignals, TrainState, resolve_device
+from panama.training.stage_setup import (
+    StageEnvs,
+    make_stage_buffer,
+    make_stage_collector,
+    make_stage_envs,
+)
 from panama.training.transitions import per_agent_transitions
 
 log = logging.getLogger("panama.training")
@@ -89,7 +77,7 @@ class Trainer:
         self._beta_state: dict[str, Any] | None = None
         self.episodes = EpisodeStats(cfg.logger.episode_window)
         self.stop = StopSignals()
-        self._last_ckpt = (0, time.monotonic())
+        self.checkpoint_clock = CheckpointClock(cfg.checkpoint)
         self._t_start = time.monotonic()
         if cfg.resume:
             self.restore(cfg.resume)
@@ -173,6 +161,7 @@ class Trainer:
         self.env_cfg = stage_env_config(self.cfg.env, self.cfg.curriculum.stages[self.state.stage])
 
     def _run_stage(self, k: int) -> str:
+        """One stage: buffer, evaluation envs, DQfD phase, collector, then the loop."""
         cfg, s = self.cfg, self.state
         stage = cfg.curriculum.stages[k]
         self.env_cfg = stage_env_config(cfg.env, stage)
@@ -187,60 +176,26 @@ class Trainer:
             max_steps=stage.max_steps,
         )
         self.logger.scalars({"curriculum/stage": float(k)}, step=s.agent_steps)
-        if self._budget_left() is not None:
-            return self._budget_left()
-        # replay buffer: new and empty for each stage; beta restarts with it
-        self.rb, self.beta = make_replay_buffer(
-            cfg.buffer, cfg.algo.batch_size, self.obs, self.run_dir / "replay"
-        )
-        if self._beta_state is not None:  # resumed mid-stage: continue the beta schedule
-            self.beta.load_state_dict(self._beta_state)
-            self.rb.sampler.beta = float(self.beta._step())
-            self._beta_state = None
-        eval_env = make_env(
-            self.env_cfg,
-            batch_size=[cfg.curriculum.eval_episodes],
-            seed=cfg.curriculum.eval_seed + k,
-        )
-        heldout_env = None
-        if cfg.curriculum.heldout_episodes:  # MovingAI-style instances on maps nobody else uses
-            heldout_env = make_env(
-                heldout_env_config(self.env_cfg),
-                batch_size=[cfg.curriculum.heldout_episodes],
-                seed=cfg.curriculum.heldout_seed + k,
-            )
-        if cfg.demos.enabled:  # DQfD: demonstrations first (protected), then pretraining
-            self._add_demonstrations(k)
-            if s.stage_updates < cfg.demos.pretrain_updates:
-                self._pretrain(cfg.demos.pretrain_updates - s.stage_updates)
-                if self.stop.requested:
-                    return "interrupted"
-                if self._evaluate(k, eval_env, heldout_env):  # imitation alone may suffice
-                    return "graduated"
-            d = cfg.demos
-            if d.recovery_episodes and s.stage_updates < d.pretrain_updates + d.recovery_updates:
-                self._add_demonstrations(k, recovery=True)  # DAgger-style: the policy's states
-                self._pretrain(d.pretrain_updates + d.recovery_updates - s.stage_updates)
-                if self.stop.requested:
-                    return "interrupted"
-                if self._evaluate(k, eval_env, heldout_env):
-                    return "graduated"
-        # collector: workers get a copy of the actor; fresh env seeds per (stage, generation),
-        # none whose map pool would hold an evaluation map
+        if (spent := self._budget_left()) is not None:
+            return spent
+        # replay buffer: new and empty for each stage; beta restarts with it (or continues
+        # its schedule when resumed mid-stage)
+        self.rb, self.beta = make_stage_buffer(cfg, self.obs, self.run_dir, self._beta_state)
+        self._beta_state = None
+        envs = make_stage_envs(cfg, self.env_cfg, k)
+        if cfg.demos.enabled and (outcome := self._dqfd_phase(k, envs)):
+            return outcome
         s.collector_generation += 1
-        pool = self.env_cfg.map_pool_size
-        on_eval_map = partial(shares_map, evaluation_map_seeds(cfg.curriculum, pool), pool)
-        seeds = worker_seeds(
-            cfg.seed, k, s.collector_generation, cfg.collector.num_workers, on_eval_map
+        self.collector = make_stage_collector(
+            cfg, self.env_cfg, self.learner.actor, k, s.collector_generation
         )
-        self.collector = make_collector(cfg.collector, self.env_cfg, self.learner.actor, seeds)
         try:
             batches = iter(self.collector)
             while True:
                 with timeit("collect"):
                     batch = next(batches)
                 metrics = self.train_iteration(batch)
-                outcome = self._after_iteration(batch, metrics, eval_env, k, heldout_env)
+                outcome = self._after_iteration(batch, metrics, envs.own, k, envs.heldout)
                 if outcome:
                     return outcome
                 if self.stop.requested:
@@ -249,69 +204,50 @@ class Trainer:
             close_collector(self.collector)
             self.collector = None
 
-    def _add_demonstrations(
-        self, k: int, recovery: bool = False, chunk_agent_steps: int = 200_000
-    ) -> None:
-        """Plan stage instances, replay them in the env, store them first (protected).
+    # --------------------------------------------------------------- DQfD before the loop
+    def _dqfd_phase(self, k: int, envs: StageEnvs) -> str | None:
+        """Demonstrations first (protected), then pretraining, then the stage's evaluation
+        (imitation alone may graduate it); with ``demos.recovery_episodes``, DAgger-style
+        demonstrations from the pretrained policy's states and more pretraining. A resumed
+        stage remakes the same demonstrations and skips the pretraining already done."""
+        d, s = self.cfg.demos, self.state
+        self._add_demonstrations(k)
+        if s.stage_updates < d.pretrain_updates and (
+            outcome := self._pretrain_until(d.pretrain_updates, k, envs)
+        ):
+            return outcome
+        recovery_target = d.pretrain_updates + d.recovery_updates
+        if d.recovery_episodes and s.stage_updates < recovery_target:
+            self._add_demonstrations(k, recovery=True)
+            return self._pretrain_until(recovery_target, k, envs)
+        return None
 
-        ``recovery``: ``demos.recovery_episodes`` episodes that start where the current greedy
-        policy leaves an instance (its deadlocks included), instead of ``demos.episodes`` from
-        fresh resets. Made in chunks of at most ``chunk_agent_steps`` agent-steps (counted at
-        max_steps): observations take ~7 KB per agent-step in float32 before the compact
-        encoding, so the whole set is never in memory at once. Each chunk's env draws its own
-        map pool.
-        """
-        d, a = self.cfg.demos, self.cfg.algo
-        per_episode = self.env_cfg.max_steps * self.env_cfg.num_agents
-        chunk = max(64, chunk_agent_steps // per_episode)
-        planner = resolve_planner(d.planner, self.env_cfg)
-        episodes = d.recovery_episodes if recovery else d.episodes
-        start_policy = self.policy if recovery else None
-        totals: dict[str, float] = {}
-        before = len(self.rb)
-        threads = torch.get_num_threads()
-        torch.set_num_threads(1)  # the env's small copies stall with 2 threads on a busy box
-        with timeit("demos"):
-            for i, start in enumerate(range(0, episodes, chunk)):
-                seed = d.seed + 1009 * k + 100_003 * i + (50_021 if recovery else 0)
-                count = min(chunk, episodes - start)
-                batch, stats = expert_rollouts(
-                    self.env_cfg, planner, count, seed, d.time_limit_s, start_policy=start_policy
-                )
-                self.rb.extend(per_agent_transitions(batch, a.n_step, a.gamma, expert=True))
-                for name, value in stats.items():  # counts and seconds add up over chunks
-                    if isinstance(value, int | float) and name != "mean_makespan":
-                        totals[name] = totals.get(name, 0.0) + float(value)
-            protected = self.rb.writer.protect()
-        torch.set_num_threads(threads)
-        self.state.demo_transitions += len(self.rb) - before
+    def _add_demonstrations(self, k: int, recovery: bool = False) -> None:
+        """Store stage ``k``'s demonstrations (recovery ones start from the current policy)."""
+        report = store_demonstrations(
+            self.rb, self.cfg, self.env_cfg, k, start_policy=self.policy if recovery else None
+        )
+        self.state.demo_transitions += report.added
         self.logger.event(
             "recovery_demonstrations" if recovery else "demonstrations",
-            self.state.agent_steps, stage=k, planner=planner, protected=protected,
-            **{n: round(v, 2) for n, v in totals.items()},
+            self.state.agent_steps, stage=k, planner=report.planner, protected=report.protected,
+            **{n: round(v, 2) for n, v in report.totals.items()},
         )
-        log.info("stage %d: %d demonstration transitions from %s", k, protected, planner)
+        log.info(
+            "stage %d: %d demonstration transitions from %s", k, report.protected, report.planner
+        )
 
-    def _pretrain(self, updates: int) -> None:
-        """DQfD's pretraining phase: learning steps on the demonstrations alone."""
-        s, chunk = self.state, 100
-        done = 0
-        while done < updates:
-            steps = min(chunk, updates - done)
-            with timeit("pretrain"):
-                metrics = self.learner.learn(self.rb, self.beta, steps)
-            done += steps
-            s.updates += steps
-            s.stage_updates += steps
-            s.pretrain_updates += steps
-            self.logger.scalars(
-                {f"pretrain/{n.split('/', 1)[1]}": v for n, v in metrics.items()}
-                | {"pretrain/updates": float(s.pretrain_updates)},
-                step=s.agent_steps,
-            )
-            if self.stop.requested:
-                return
+    def _pretrain_until(self, stage_updates: int, k: int, envs: StageEnvs) -> str | None:
+        """Pretrain up to ``stage_updates`` learning steps in the stage, then evaluate."""
+        pretrain(
+            self.learner, self.rb, self.beta, stage_updates - self.state.stage_updates,
+            self.state, self.logger, self.stop,
+        )
+        if self.stop.requested:
+            return "interrupted"
+        return "graduated" if self._evaluate(k, envs.own, envs.heldout) else None
 
+    # ------------------------------------------------------------ around each iteration
     def _budget_left(self) -> str | None:
         """``budget`` / ``total`` when the stage's / run's agent-step budget is spent."""
         cur, s = self.cfg.curriculum, self.state
@@ -329,6 +265,8 @@ class Trainer:
         k: int,
         heldout_env: Any = None,
     ) -> str | None:
+        """Episode stats, progress, metrics, evaluation, checkpoint after one iteration; the
+        stage's outcome (``graduated``, ``budget``, ``total``) when it ends here, else None."""
         cfg, s = self.cfg, self.state
         episodes = finished_episodes(batch)
         s.episodes += episodes.shape[0]
@@ -350,7 +288,7 @@ class Trainer:
             s.last_eval_stage_agent_steps = s.stage_agent_steps
             if self._evaluate(k, eval_env, heldout_env):
                 return "graduated"
-        if self._checkpoint_due():
+        if self.checkpoint_clock.due(s.agent_steps):
             self.save()
         return self._budget_left()
 
@@ -420,43 +358,21 @@ class Trainer:
         return self.state.wall_s + time.monotonic() - self._t_start
 
     # ----------------------------------------------------------------------- checkpoints
-    def _checkpoint_due(self) -> bool:
-        c = self.cfg.checkpoint
-        steps, t = self._last_ckpt
-        by_steps = (
-            c.interval_agent_steps and self.state.agent_steps - steps >= c.interval_agent_steps
-        )
-        by_time = c.interval_minutes and time.monotonic() - t >= 60.0 * c.interval_minutes
-        return bool(by_steps or by_time)
-
     def state_dict(self) -> dict[str, Any]:
-        state = asdict(self.state) | {"wall_s": self._wall()}
-        return (
-            model_payload(self.cfg.model, self.env_cfg)
-            | self.learner.state_dict()
-            | {
-                "beta_scheduler": None if self.beta is None else self.beta.state_dict(),
-                "state": state,
-                "rng": rng_state(),
-                "config": asdict(self.cfg),
-            }
-        )
+        """What ``last.pt`` holds (``panama.training.resume.run_payload``)."""
+        return run_payload(self.cfg, self.env_cfg, self.learner, self.beta, self.state, self._wall())
 
     def save(self, path: Path | None = None) -> Path:
         with timeit("checkpoint"):
             out = save_atomic(self.state_dict(), path or self.run_dir / LAST)
-        self._last_ckpt = (self.state.agent_steps, time.monotonic())
+        self.checkpoint_clock.mark(self.state.agent_steps)
         return out
 
     def restore(self, path: str | Path) -> None:
         """Continue from a checkpoint: weights, optimizer, schedules, counters, stage, RNG."""
-        payload = load_checkpoint(path)
-        self.learner.load_state_dict(payload)
-        self.state = TrainState(**payload["state"])
-        self._beta_state = payload["beta_scheduler"] if self.state.stage_agent_steps else None
-        set_rng_state(payload["rng"])
+        self.state, self._beta_state = resume_run(path, self.learner)
         self.env_cfg = stage_env_config(self.cfg.env, self.cfg.curriculum.stages[self.state.stage])
-        self._last_ckpt = (self.state.agent_steps, time.monotonic())
+        self.checkpoint_clock.mark(self.state.agent_steps)
         self.logger.event(
             "resumed",
             self.state.agent_steps,
