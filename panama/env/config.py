@@ -1,4 +1,4 @@
-"""Typed configuration of the environment and its rewards (defaults from docs/env.md and §4).
+"""Typed configuration of the environment and its rewards (defaults from docs/env.md).
 
 Plain (not frozen) dataclasses so Hydra/OmegaConf can merge overrides into them; the env never
 writes into them (``PanamaEnv.set_stage`` builds a new config with ``dataclasses.replace``).
@@ -11,6 +11,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
+
+from panama.keys import ObservationShape, observation_shape
 
 
 def _number(owner: str, name: str, value: Any) -> float:
@@ -168,14 +170,19 @@ class EnvConfig:
                     )
 
     @property
+    def observation_shape(self) -> ObservationShape:
+        """Per-agent observation sizes: (C, V, V) spatial, 3 + 2k vector (``panama.keys``)."""
+        return observation_shape(self.fov_radius, self.waypoints)
+
+    @property
     def view_size(self) -> int:
         """V = 2r + 1, the side of the spatial observation."""
-        return 2 * self.fov_radius + 1
+        return self.observation_shape.view_size
 
     @property
     def vector_size(self) -> int:
         """3 + 2k: goal offset, reached flag, k planned offsets."""
-        return 3 + 2 * self.waypoints
+        return self.observation_shape.vector
 
     @property
     def comm_range(self) -> int:

@@ -12,21 +12,33 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Categorical, Composite
 from torchrl.envs import EnvBase
 
-from panama.env import keys
+from panama import keys
+from panama.env.backends import StepBackend, make_backend
 from panama.env.config import EnvConfig
-from panama.env.conflicts import move_table, resolve_conflicts
+from panama.env.conflicts import move_table
 from panama.env.fields import FIELD_STORE, path_rows, table_dtype
 from panama.env.generator import InstanceGenerator, make_generator
-from panama.env.kernels import NumpyViews, bookkeeping, move_phase
-from panama.env.metrics import episode_spec, episode_values, info_spec
-from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables
-from panama.env.observer import Observer, take
+from panama.env.metrics import episode_spec, episode_values, info_spec, info_values
+from panama.env.network import (
+    LinkTables,
+    NetworkBuilder,
+    default_builder,
+    link_tables,
+    link_values,
+)
+from panama.env.observer import Observer
 from panama.env.priority import priority_ranks
-from panama.env.reward import RewardFn
-from panama.env.types import EnvState
+from panama.env.reward import (
+    RewardFunction,
+    RewardWeights,
+    ShapedReward,
+    reward_spec,
+    terms_spec,
+    zero_terms,
+)
+from panama.env.types import EnvState, StepResult
 from panama.maps import GridMap
 
-_CLAIM_FREE = torch.iinfo(torch.int64).max
 # Reset outputs that are functions of the state alone (valid for every env after a reset).
 _STATE_OBSERVATIONS = (keys.SPATIAL, keys.VECTOR)
 # Changing these changes specs or the observer: build a new env instead.
@@ -34,6 +46,10 @@ _FIXED_FIELDS = ("num_agents", "fov_radius", "waypoints", "comm_steps", "comm_ra
                  "network")
 _POOL_FIELDS = ("map", "map_pool_size", "swap_fraction", "uniform_fraction", "scenario", "starts",
                 "goals", "wireless")
+# leaf names of the output TensorDict, by level
+_OBS, _SPATIAL, _VECTOR = (keys.leaf(k) for k in (keys.OBSERVATION, keys.SPATIAL, keys.VECTOR))
+_TERMS, _INFO, _REWARD, _ACTION = (keys.leaf(k) for k in (keys.REWARD_TERMS, keys.INFO,
+                                                           keys.REWARD, keys.ACTION))
 
 
 class PanamaEnv(EnvBase):
@@ -47,7 +63,8 @@ class PanamaEnv(EnvBase):
         Also ("agents", "reward_terms", name) (*B, N, 1), ("agents", "info", ...) (*B, N) and
         ("episode", ...) (*B, 1) metrics; see docs/env.md.
     Action: ("agents", "action") int64 (*B, N) in {0 stay, 1 up, 2 down, 3 left, 4 right}.
-    Reward: ("agents", "reward") float32 (*B, N, 1), the sum of the RewardConfig terms.
+    Reward: ("agents", "reward") float32 (*B, N, 1), the total of the reward function (default
+        :class:`~panama.env.reward.ShapedReward`, the RewardConfig terms).
     Termination: "terminated" (*B, 1) when all agents stand on their goals; "truncated" at
         max_steps; ("agents", "done" | "terminated" | "truncated") (*B, N, 1) broadcast them.
 
@@ -65,25 +82,22 @@ class PanamaEnv(EnvBase):
         seed: seed of the map pool and of episode sampling (default ``cfg.seed``).
         generator: where episodes come from (default from the config, see generator.py).
         network_builder: ``(grid, seed) -> NetworkView`` (default ``panama.wireless``).
-        backend: "auto" (compiled move phase on CPU, torch ops on other devices), "torch" (the
-            reference torch ops everywhere) or "compiled" (CPU only). Both give identical
-            trajectories; "compiled" is several times faster per step on CPU.
+        backend: the step implementation (see backends.py), chosen once: "auto" (compiled on
+            CPU, torch elsewhere), "torch" (the reference, any device) or "compiled" (CPU only).
+            Both give identical trajectories; "compiled" is faster per step on CPU.
+        reward_fn: events + weights -> per-agent reward terms and total (default
+            ``ShapedReward()``); the same rewards on every backend.
     """
 
     def __init__(self, cfg: EnvConfig | None = None, *, batch_size: Sequence[int] = (),
                  device: torch.device | str = "cpu", seed: int | None = None,
                  generator: InstanceGenerator | None = None,
-                 network_builder: NetworkBuilder | None = None, backend: str = "auto") -> None:
+                 network_builder: NetworkBuilder | None = None, backend: str = "auto",
+                 reward_fn: RewardFunction | None = None) -> None:
         cfg = EnvConfig() if cfg is None else cfg
         super().__init__(device=device, batch_size=torch.Size(batch_size))
-        if backend not in ("auto", "torch", "compiled"):
-            raise ValueError(f"backend must be 'auto', 'torch' or 'compiled', got {backend!r}")
-        if backend == "compiled" and self.device.type != "cpu":
-            raise ValueError(f"backend='compiled' runs on CPU only, device is {self.device}")
-        # the numba move phase on CPU; the torch ops (the reference) elsewhere or when asked
-        self._compiled = backend != "torch" and self.device.type == "cpu"
-        self.backend = "compiled" if self._compiled else "torch"
-        self._views = NumpyViews()
+        self.step_backend: StepBackend = make_backend(backend, self.device)
+        self.reward_fn: RewardFunction = ShapedReward() if reward_fn is None else reward_fn
         self.cfg = cfg
         self.num_agents = cfg.num_agents
         self.group_map = {keys.AGENTS: [f"agent_{i}" for i in range(cfg.num_agents)]}
@@ -103,8 +117,7 @@ class PanamaEnv(EnvBase):
         self._seed = cfg.seed if seed is None else int(seed)
         self._rng = np.random.default_rng(self._seed)
         FIELD_STORE.max_bytes = max(FIELD_STORE.max_bytes, cfg.field_cache_mb * 2**20)
-        self._reward = RewardFn(cfg.reward, cfg.num_agents, cfg.network, self.device)
-        self._reward_weights = self._reward.weights()
+        self._weights = RewardWeights.from_config(cfg.reward, cfg.network)
         self._load_pool(self._seed)
         self._make_specs()
 
@@ -113,6 +126,11 @@ class PanamaEnv(EnvBase):
     def pool(self) -> list[GridMap]:
         """The map instances episodes are drawn from."""
         return list(self._pool)
+
+    @property
+    def backend(self) -> str:
+        """The name of the step backend ("torch" or "compiled")."""
+        return self.step_backend.name
 
     @property
     def max_steps(self) -> int:
@@ -153,46 +171,45 @@ class PanamaEnv(EnvBase):
             sinr = self._links.exposed.cpu()
         if self._observer is None or (self._observer.h, self._observer.w) != (h, w):
             self._observer = Observer(cfg.num_agents, h, w, cfg.fov_radius, cfg.waypoints,
-                                      cfg.comm_steps, cfg.comm_range, self.device,
-                                      compiled=self._compiled)
+                                      cfg.comm_steps, cfg.comm_range, self.device)
         self.height, self.width = h, w
         self._static = self.observer.static_layers(blocked, sinr)  # (P, 2, Hp, Wp)
         self._state = None  # a new pool: every env starts a new episode at the next reset
         self._pool_free = (~blocked).reshape(len(pool), h * w).to(self.device)  # (P, H*W)
-        self._moves = move_table(self._pool_free, w).reshape(-1)  # (P*H*W*5,) bumped targets
+        moves = move_table(self._pool_free, w).reshape(-1)  # (P*H*W*5,) bumped targets
+        self.step_backend.bind(self.observer, moves, self._links)
         self._pool_seed = seed
 
     def _make_specs(self) -> None:
         bs, n, dev = self.batch_size, self.num_agents, self.device
         lead = (*bs, n)
         net = self.cfg.network
+        agents = {_OBS: self.observer.spec(bs),
+                  _TERMS: terms_spec(self.reward_fn.term_names, bs, n, dev),
+                  _INFO: info_spec(bs, n, net, dev)}
         self.observation_spec = Composite(
-            {keys.AGENTS: Composite(observation=self.observer.spec(bs),
-                                    reward_terms=self._reward.terms_spec(bs),
-                                    info=info_spec(bs, n, net, dev), shape=lead, device=dev),
+            {keys.AGENTS: Composite(agents, shape=lead, device=dev),
              keys.EPISODE: episode_spec(bs, net, dev)},
             shape=bs, device=dev)
+        action = Categorical(5, shape=lead, dtype=torch.int64, device=dev)
         self.action_spec = Composite(
-            {keys.AGENTS: Composite(action=Categorical(5, shape=lead, dtype=torch.int64,
-                                                       device=dev), shape=lead, device=dev)},
+            {keys.AGENTS: Composite({_ACTION: action}, shape=lead, device=dev)},
             shape=bs, device=dev)
-        self.reward_spec = self._reward.reward_spec(bs)
+        self.reward_spec = reward_spec(bs, n, dev)
 
-        def flag(*shape: int) -> Categorical:
-            return Categorical(2, shape=shape, dtype=torch.bool, device=dev)
+        def flags(*shape: int) -> dict[str, Categorical]:
+            return {k: Categorical(2, shape=shape, dtype=torch.bool, device=dev)
+                    for k in (keys.DONE, keys.TERMINATED, keys.TRUNCATED)}
 
         self.done_spec = Composite(
-            done=flag(*bs, 1), terminated=flag(*bs, 1), truncated=flag(*bs, 1),
-            **{keys.AGENTS: Composite(done=flag(*lead, 1), terminated=flag(*lead, 1),
-                                      truncated=flag(*lead, 1), shape=lead, device=dev)},
+            {**flags(*bs, 1), keys.AGENTS: Composite(flags(*lead, 1), shape=lead, device=dev)},
             shape=bs, device=dev)
 
     def _allocate(self) -> None:
         b, n, hw = self._nb, self.num_agents, self.height * self.width
         self._state = EnvState.empty(b, n, hw, self._plan_len, self.device, table_dtype(hw))
-        self._occ = torch.full((b, hw), -1, dtype=torch.int64, device=self.device)
-        self._claim = torch.full((b, hw), _CLAIM_FREE, dtype=torch.int64, device=self.device)
         self.observer.allocate(b, self._static)
+        self.step_backend.allocate(b)
 
     def _set_seed(self, seed: int | None) -> None:
         seed = self.cfg.seed if seed is None else int(seed)
@@ -221,8 +238,7 @@ class PanamaEnv(EnvBase):
         new = dataclasses.replace(self.cfg, **changes)
         pool_changed = any(name in changes for name in _POOL_FIELDS)
         self.cfg = new
-        self._reward = RewardFn(new.reward, new.num_agents, new.network, self.device)
-        self._reward_weights = self._reward.weights()
+        self._weights = RewardWeights.from_config(new.reward, new.network)
         if pool_changed:
             self._generator = make_generator(new)
             self._stage_pending = True
@@ -237,8 +253,8 @@ class PanamaEnv(EnvBase):
         if self._state is None:
             self._allocate()
             rows = torch.arange(self._nb, device=self.device)
-        elif tensordict is not None and "_reset" in tensordict:
-            mask = tensordict.get("_reset").reshape(self._nb)
+        elif tensordict is not None and keys.RESET in tensordict:
+            mask = tensordict.get(keys.RESET).reshape(self._nb)
             rows = mask.nonzero().squeeze(-1)
         else:
             rows = torch.arange(self._nb, device=self.device)
@@ -267,7 +283,7 @@ class PanamaEnv(EnvBase):
         rows, self._partial_rows = self._partial_rows, None
         if rows is None or tensordict is None:
             return super()._reset_proc_data(tensordict, tensordict_reset)
-        tensordict.pop("_reset", None)
+        tensordict.pop(keys.RESET, None)
         produced = dict(tensordict_reset.items(True, True))
         held = dict(tensordict.items(True, True))
         for key, value in held.items():
@@ -352,55 +368,17 @@ class PanamaEnv(EnvBase):
 
     # ---------------------------------------------------------------------------------- step
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        s, b, n, hw = self.state, self._nb, self.num_agents, self.height * self.width
+        s, b, n = self.state, self._nb, self.num_agents
         action = tensordict.get(keys.ACTION).reshape(b, n)
         if action.dtype != torch.int64:
             action = action.to(torch.int64)
-        map_base = (s.map_id * hw).unsqueeze(-1)  # (B, 1)
-        if self._compiled:
-            obs = self.observer
-            new_cell, d_new, plan, rank, on_goal, blocked, conflict = move_phase(
-                s.cell, action.contiguous(), s.rank, s.goal, s.map_id, self._moves, s.paths,
-                s.plan, s.tiebreak, obs.dynamic, obs.pad_index, obs.m, obs.exact_by_rank,
-                self._views)
-            if not obs.exact_by_rank:
-                conflict = obs.path_conflict(s.cell, new_cell, s.plan, s.rank)
-        else:
-            target = take(self._moves, (map_base + s.cell) * 5 + action)  # (B, N) bumped
-            new_cell = resolve_conflicts(s.cell, target, s.rank, hw, occ=self._occ,
-                                         claim=self._claim)
-            blocked = (action != 0) & (new_cell == s.cell)
-            conflict = self.observer.path_conflict(s.cell, new_cell, s.plan, s.rank)
-            d_new, plan = path_rows(s.paths, new_cell)
-            on_goal = new_cell == s.goal
-            rank = priority_ranks(d_new, on_goal, s.tiebreak)
-            self.observer.update(s.cell, new_cell, s.plan, plan, rank)
-        link = None
-        if self._links is not None:
-            flat = map_base + new_cell  # (B, N)
-            link = tuple(take(t.view(-1), flat) for t in self._links)
-        if self._compiled:
-            all_terms, total, s.reached, s.arrival, t, s.collisions, s.path_conflicts = (
-                bookkeeping(on_goal, s.on_goal, s.reached, s.arrival, s.t, s.collisions,
-                            s.path_conflicts, blocked, conflict, s.d, d_new,
-                            self._reward_weights, None if link is None else link[0]))
-            terms = dict(zip(keys.REWARD_TERM_NAMES, all_terms.unbind(0), strict=True))
-        else:
-            t = s.t + 1
-            terms, total = self._reward.terms(
-                first_arrival=on_goal & ~s.reached, blocked=blocked, dist_before=s.d,
-                dist_after=d_new, path_conflict=conflict,
-                sinr_after=None if link is None else link[0])
-            s.arrival = torch.where(on_goal & ~s.on_goal, t.unsqueeze(-1), s.arrival)
-            s.reached = s.reached | on_goal
-            s.collisions = s.collisions + blocked.sum(-1)
-            s.path_conflicts = s.path_conflicts + conflict.sum(-1)
-        s.cell, s.d, s.on_goal, s.rank, s.plan, s.t = new_cell, d_new, on_goal, rank, plan, t
-        if link is not None:
-            s.sinr_sum = s.sinr_sum + link[1].sum(-1, dtype=torch.float64)
-            s.sinr_min = torch.minimum(s.sinr_min, link[1].amin(-1))
-            s.blackout_steps = s.blackout_steps + link[3].sum(-1)
-        return self._output(step=(terms, total, blocked, conflict, link))
+        result = self.step_backend.step(s, action, self.reward_fn, self._weights)
+        if result.link is not None:
+            sinr_db, blackout = result.link[1], result.link[3]  # (B, N)
+            s.sinr_sum = s.sinr_sum + sinr_db.sum(-1, dtype=torch.float64)
+            s.sinr_min = torch.minimum(s.sinr_min, sinr_db.amin(-1))
+            s.blackout_steps = s.blackout_steps + blackout.sum(-1)
+        return self._output(step=result)
 
     def _step_proc_data(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         """Skip TorchRL's generic completion of missing done keys and reward reshapes: _output
@@ -412,7 +390,8 @@ class PanamaEnv(EnvBase):
         return next_tensordict
 
     # -------------------------------------------------------------------------------- output
-    def _output(self, step: tuple | None) -> TensorDictBase:
+    def _output(self, step: StepResult | None) -> TensorDictBase:
+        """The TensorDict of the current state: a reset's (``step`` None) or a step's."""
         s, b, n, dev = self.state, self._nb, self.num_agents, self.device
         bs, lead = self.batch_size, torch.Size((*self.batch_size, n))
         new = TensorDict._new_unsafe
@@ -420,45 +399,40 @@ class PanamaEnv(EnvBase):
         def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
             return x if len(bs) == 1 else x.view(*bs, *x.shape[1:])
 
-        spatial, vector = self.observer.observe(s.cell, s.goal, s.on_goal, s.plan, s.rank)
+        spatial = self.observer.spatial(s.cell, s.plan, s.rank)
+        vector = self.step_backend.vector(s)
         if step is None:
-            terms = self._reward.zero_terms(b, dev)
+            terms = zero_terms(self.reward_fn.term_names, b, n, dev)
             blocked = conflict = torch.zeros(b, n, dtype=torch.bool, device=dev)
             terminated = torch.zeros(b, 1, dtype=torch.bool, device=dev)
             truncated = terminated.clone()
-            link = None
-            if self._links is not None:
-                flat = s.map_id.unsqueeze(-1) * (self.height * self.width) + s.cell
-                link = tuple(take(t.view(-1), flat) for t in self._links)
+            link = link_values(self._links, s.map_id, s.cell)
         else:
-            terms, total, blocked, conflict, link = step
+            terms, total, link = step.terms, step.total, step.link
+            blocked, conflict = step.events.blocked, step.events.path_conflict
             terminated = s.on_goal.all(-1, keepdim=True)  # (B, 1)
             truncated = (s.t.unsqueeze(-1) >= self.cfg.max_steps) & ~terminated
             if self._stage_pending:
                 truncated = ~terminated
         done = terminated | truncated
-        info = {"priority": sh(s.rank), "on_goal": sh(s.on_goal), "collided": sh(blocked),
-                "path_conflict": sh(conflict)}
-        if link is not None:
-            info.update(sinr_db=sh(link[1]), rate_bps=sh(link[2]), blackout=sh(link[3]))
+        info = {k: sh(v) for k, v in info_values(s, blocked, conflict, link).items()}
         flags = torch.stack([done, terminated, truncated]).unsqueeze(2).expand(3, b, n, 1)
         # one real copy for the three per-agent flags (an expanded view breaks in-place writes)
         flags = flags.reshape(3, *lead, 1).contiguous()
         agents = {
-            "observation": new({"spatial": sh(spatial), "vector": sh(vector)}, batch_size=lead,
-                               device=dev),
-            "reward_terms": new({k: v.view(*lead, 1) for k, v in terms.items()},
-                                batch_size=lead, device=dev),
-            "info": new(info, batch_size=lead, device=dev),
-            "done": flags[0], "terminated": flags[1], "truncated": flags[2],
+            _OBS: new({_SPATIAL: sh(spatial), _VECTOR: sh(vector)}, batch_size=lead, device=dev),
+            _TERMS: new({k: v.view(*lead, 1) for k, v in terms.items()}, batch_size=lead,
+                        device=dev),
+            _INFO: new(info, batch_size=lead, device=dev),
+            keys.DONE: flags[0], keys.TERMINATED: flags[1], keys.TRUNCATED: flags[2],
         }
         if step is not None:
-            agents["reward"] = total.view(*lead, 1)
+            agents[_REWARD] = total.view(*lead, 1)
         episode = {k: v.view(*bs, 1) for k, v in episode_values(s, self.cfg.network).items()}
         return new(
             {keys.AGENTS: new(agents, batch_size=lead, device=dev),
              keys.EPISODE: new(episode, batch_size=bs, device=dev),
-             "done": sh(done), "terminated": sh(terminated), "truncated": sh(truncated)},
+             keys.DONE: sh(done), keys.TERMINATED: sh(terminated), keys.TRUNCATED: sh(truncated)},
             batch_size=bs, device=dev)
 
     # -------------------------------------------------------------------------------- render

@@ -4,8 +4,9 @@ Why: on CPU the torch version of a step is ~60 small ops (scatter, gather, argso
 doubling, the reward terms); at a few thousand agents per call their dispatch and intermediate
 tensors cost more than the work. One pass per env over its N agents does the same in a
 fraction of the time. The torch ops (conflicts.py, fields.path_rows, priority.py, reward.py,
-Observer.path_conflict / update / _vector) stay the reference and the path for other devices;
-tests/env/test_backends.py checks that both give identical TensorDicts and states.
+Observer.path_conflict / update / vector) stay the reference and the path for other devices;
+backends.py puts both behind one interface, and tests/env/test_backends.py checks that both give
+identical TensorDicts and states.
 
 Three kernels:
   move_phase, per env in order (the same rules as conflicts.py): bumps via the move table; swaps
@@ -14,8 +15,8 @@ Three kernels:
     or close a rotation move); path conflicts read the intention layer of time t; distances and
     plans from the path tables; ranks by (on goal, distance, tie-break); the dynamic layers
     (agents, -min rank of intentions) are patched to time t + 1.
-  bookkeeping: every reward term and their sum (the same float operations as RewardFn.terms),
-    first arrivals, arrival steps and the episode counters.
+  bookkeeping: first arrivals, arrival steps and the episode counters, and with the default
+    reward (ShapedReward) every term and their sum in the same pass.
   vector_features: the (3 + 2k) vector observation.
 The observation window gather is not here: torch's index_select already runs at memory speed.
 """
@@ -27,6 +28,8 @@ import numpy as np
 import torch
 
 from panama.env.priority import ON_GOAL_OFFSET
+from panama.env.reward import RewardWeights
+from panama.keys import REWARD_TERM_NAMES
 
 _UNKNOWN, _MOVES, _BLOCKED = 0, 1, 2
 
@@ -161,12 +164,14 @@ def _vector(cell, goal, on_goal, plan, scaled_row, scaled_col, vector):  # pragm
 
 @numba.njit(cache=True, boundscheck=False, nogil=True)
 def _bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, path_conflicts, blocked,
-                 conflict, d_old, d_new, w, sinr, terms, total, reached_out, arrival_out, t_out,
+                 conflict, d_old, d_new, sinr, goal, time, collision, beta, gamma, path_conflict,
+                 network_weight, terms, total, first_out, reached_out, arrival_out, t_out,
                  collisions_out, path_conflicts_out):  # pragma: no cover - compiled
     b_total, n = on_goal.shape
-    w_goal, w_time, w_coll = np.float32(w[0]), np.float32(w[1]), np.float32(w[2])
-    beta, gamma = w[3], w[4]
-    w_conf, w_net, w_net_neg = np.float32(w[5]), np.float32(w[6]), np.float32(-w[6])
+    reward = terms.shape[1] == b_total  # the shaped reward too (else zero-size terms/total)
+    w_goal, w_time, w_coll = np.float32(goal), np.float32(time), np.float32(collision)
+    w_conf, w_net = np.float32(path_conflict), np.float32(network_weight)
+    w_net_neg = np.float32(-network_weight)
     network = sinr.shape[0] == b_total
     zero = np.float32(0.0)
     for b in range(b_total):
@@ -176,10 +181,13 @@ def _bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, path_con
         for i in range(n):
             g = on_goal[b, i]
             first = g and not reached[b, i]
+            first_out[b, i] = first
             reached_out[b, i] = reached[b, i] or g
             arrival_out[b, i] = now if g and not on_goal_old[b, i] else arrival[b, i]
             coll += blocked[b, i]
             conf += conflict[b, i]
+            if not reward:
+                continue
             t0 = w_goal if first else zero
             t2 = w_coll if blocked[b, i] else zero
             t3 = np.float32((np.float64(d_old[b, i]) - np.float64(d_new[b, i]) * gamma) * beta)
@@ -191,35 +199,50 @@ def _bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, path_con
         collisions_out[b], path_conflicts_out[b] = coll, conf
 
 
+_NO_SINR = np.zeros((0, 0), np.float32)
+_NO_WEIGHTS = RewardWeights(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+
+
 def bookkeeping(on_goal: torch.Tensor, on_goal_old: torch.Tensor, reached: torch.Tensor,
                 arrival: torch.Tensor, t: torch.Tensor, collisions: torch.Tensor,
                 path_conflicts: torch.Tensor, blocked: torch.Tensor, conflict: torch.Tensor,
-                d_old: torch.Tensor, d_new: torch.Tensor, weights: np.ndarray,
-                sinr: torch.Tensor | None) -> tuple[torch.Tensor, ...]:
-    """Reward terms and episode counters of one step (RewardFn.terms and PanamaEnv._step).
+                d_old: torch.Tensor, d_new: torch.Tensor, sinr: torch.Tensor | None,
+                weights: RewardWeights | None) -> tuple[torch.Tensor, ...]:
+    """First arrivals and episode counters of one step and, given ``weights``, the terms of
+    :class:`~panama.env.reward.ShapedReward` in the same pass (the same float operations:
+    float32 terms, the shaping term in float64 without fused multiply-add, summed left to
+    right; tests check both agree bit for bit). One pass, because a second kernel call costs
+    ~10 µs of argument conversion per step.
 
     Args: (B, N) on_goal at t + 1 and t, reached, arrival, blocked, path conflict, distances at
-        t and t + 1; (B,) t, collisions, path_conflicts; ``weights`` from RewardFn.weights; sinr
-        (B, N) normalized SINR at the new cells, or None with the network off.
+        t and t + 1; (B,) t, collisions, path_conflicts; sinr (B, N) normalized SINR at the new
+        cells, or None with the network off; ``weights`` or None (no reward).
 
     Returns:
-        terms (6, B, N) float32 in REWARD_TERM_NAMES order, total (B, N) float32, reached,
-        arrival (B, N), t, collisions, path_conflicts (B,).
+        first_arrival, reached (B, N) bool, arrival (B, N) int64, t, collisions, path_conflicts
+        (B,) int64; terms (6, B, N) float32 in REWARD_TERM_NAMES order and total (B, N)
+        float32, or two None without ``weights``.
     """
     b, n = on_goal.shape
-    terms = torch.empty(6, b, n)
-    total = torch.empty(b, n)
-    reached_out = torch.empty(b, n, dtype=torch.bool)
+    flags = torch.empty(2, b, n, dtype=torch.bool)  # first arrival, reached
     arrival_out = torch.empty(b, n, dtype=torch.int64)
     counters = torch.empty(3, b, dtype=torch.int64)
-    c = counters.numpy()
-    sinr_np = np.zeros((0, 0), np.float32) if sinr is None else sinr.numpy()
+    rows = 0 if weights is None else b
+    terms = torch.empty(len(REWARD_TERM_NAMES), rows, n)
+    total = torch.empty(rows, n)
+    w = _NO_WEIGHTS if weights is None else weights
+    f, c = flags.numpy(), counters.numpy()
     _bookkeeping(on_goal.numpy(), on_goal_old.numpy(), reached.numpy(), arrival.numpy(),
                  t.numpy(), collisions.numpy(), path_conflicts.numpy(), blocked.numpy(),
-                 conflict.numpy(), d_old.numpy(), d_new.numpy(), weights, sinr_np, terms.numpy(),
-                 total.numpy(), reached_out.numpy(), arrival_out.numpy(), c[0], c[1], c[2])
+                 conflict.numpy(), d_old.numpy(), d_new.numpy(),
+                 _NO_SINR if sinr is None else sinr.numpy(), w.goal, w.time, w.collision,
+                 w.pbrs_beta, w.gamma, w.path_conflict, w.network, terms.numpy(),
+                 total.numpy(), f[0], f[1], arrival_out.numpy(), c[0], c[1], c[2])
+    first, reached_out = flags.unbind(0)
     t_new, coll, conf = counters.unbind(0)
-    return terms, total, reached_out, arrival_out, t_new, coll, conf
+    if weights is None:
+        return first, reached_out, arrival_out, t_new, coll, conf, None, None
+    return first, reached_out, arrival_out, t_new, coll, conf, terms, total
 
 
 class NumpyViews:
@@ -246,7 +269,7 @@ class NumpyViews:
 def vector_features(cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
                     plan: torch.Tensor, scaled_row: torch.Tensor, scaled_col: torch.Tensor,
                     k: int, views: NumpyViews) -> torch.Tensor:
-    """(B, N, 3 + 2k) float32 vector observations (as Observer._vector computes them).
+    """(B, N, 3 + 2k) float32 vector observations (as Observer.vector computes them).
 
     The spatial window stays a torch ``index_select``: it runs at memory speed already, while
     the vector's five small torch ops cost more in dispatch than in work.

@@ -92,4 +92,16 @@ def link_tables(pool: list[GridMap], seed: int, builder: NetworkBuilder,
     return LinkTables(*stacked)
 
 
-__all__ = ["LinkTables", "NetworkBuilder", "default_builder", "link_tables"]
+def link_values(links: LinkTables | None, map_id: torch.Tensor,
+                cell: torch.Tensor) -> tuple[torch.Tensor, ...] | None:
+    """The link tables read at the agents' cells: (B, N) exposed SINR in [0, 1], SINR dB, rate
+    and blackout, or None without tables (network off). map_id (B,), cell (B, N) int64."""
+    if links is None:
+        return None
+    cells = links.exposed.shape[1] * links.exposed.shape[2]
+    flat = map_id.unsqueeze(-1) * cells + cell  # (B, N)
+    return tuple(torch.index_select(t.view(-1), 0, flat.view(-1)).view(flat.shape)
+                 for t in links)
+
+
+__all__ = ["LinkTables", "NetworkBuilder", "default_builder", "link_tables", "link_values"]

@@ -1,4 +1,5 @@
-"""Per-agent observations (see docs/env.md): a (4, V, V) field of view and a (3 + 2k) vector.
+"""Per-agent observations (see docs/env.md): a (4, V, V) field of view and a (3 + 2k) vector
+(sizes from ``panama.keys.observation_shape``).
 
 Layers live padded by r (off-map cells are obstacles) in one flat float32 buffer:
   static (P, 2, Hp, Wp), one per pool map: obstacles (1 off the map), normalized SINR on free
@@ -25,7 +26,7 @@ import sys
 import torch
 from torchrl.data import Bounded, Composite
 
-from panama.env import kernels
+from panama import keys
 
 
 def take(table: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
@@ -86,14 +87,15 @@ class Observer:
         device: where the layers live.
     """
 
-    channels = 4
+    channels = keys.SPATIAL_CHANNELS
 
     def __init__(self, num_agents: int, height: int, width: int, fov_radius: int, waypoints: int,
                  comm_steps: int, comm_range: int, device: torch.device | str = "cpu",
-                 reuse_buffers: bool = True, compiled: bool = False) -> None:
+                 reuse_buffers: bool = True) -> None:
         self.n, self.h, self.w, self.r = num_agents, height, width, fov_radius
         self.k, self.m, self.comm_range = waypoints, comm_steps, comm_range
-        self.v = 2 * fov_radius + 1
+        self.shape = keys.observation_shape(fov_radius, waypoints)
+        self.v = self.shape.view_size
         self.hp, self.wp = height + 2 * fov_radius, width + 2 * fov_radius
         self.plane = self.hp * self.wp
         self.device = torch.device(device)
@@ -118,21 +120,17 @@ class Observer:
                                      device=self.device)
         self._window_index = self.window_index
         self.chunk = 4096  # agents per gather + rank-test chunk (bounds the chunk's working set)
-        # the vector features as one compiled pass (kernels.vector_features) instead of 5 ops
-        self.compiled = compiled and self.device.type == "cpu"
-        self._views = kernels.NumpyViews()
 
     # ----------------------------------------------------------------------------------- spec
     def spec(self, batch_shape: torch.Size) -> Composite:
         """The ("agents", "observation") Composite for ``batch_shape`` (*B)."""
         lead = (*batch_shape, self.n)
-        return Composite(
-            spatial=Bounded(0.0, 1.0, shape=(*lead, self.channels, self.v, self.v),
-                            dtype=torch.float32, device=self.device),
-            vector=Bounded(-1.0, 1.0, shape=(*lead, 3 + 2 * self.k), dtype=torch.float32,
-                           device=self.device),
-            shape=lead, device=self.device,
-        )
+        spatial = Bounded(0.0, 1.0, shape=(*lead, *self.shape.spatial), dtype=torch.float32,
+                          device=self.device)
+        vector = Bounded(-1.0, 1.0, shape=(*lead, self.shape.vector), dtype=torch.float32,
+                         device=self.device)
+        return Composite({keys.leaf(keys.SPATIAL): spatial, keys.leaf(keys.VECTOR): vector},
+                         shape=lead, device=self.device)
 
     # --------------------------------------------------------------------------------- layers
     def allocate(self, batch: int, static: torch.Tensor) -> None:
@@ -230,18 +228,18 @@ class Observer:
         return (vis & on_path).any(-1)
 
     # ---------------------------------------------------------------------------- observation
-    def observe(self, cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
-                plan: torch.Tensor, rank: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Observations of all agents.
+    def spatial(self, cell: torch.Tensor, plan: torch.Tensor,
+                rank: torch.Tensor) -> torch.Tensor:
+        """Spatial observations of all agents (the vector comes from the step backend, which
+        has a compiled version of :meth:`vector`).
 
         Args:
-            cell, goal: (B, N) int64 flat cells.
-            on_goal: (B, N) bool.
-            plan: (B, N, >=max(k, m)) int64 planned cells.
+            cell: (B, N) int64 flat cells.
+            plan: (B, N, >=m) int64 planned cells.
             rank: (B, N) int64 priorities.
 
         Returns:
-            spatial (B, N, 4, V, V) float32 and vector (B, N, 3 + 2k) float32.
+            (B, N, 4, V, V) float32.
         """
         b, n = cell.shape
         r, v = self.r, self.v
@@ -263,12 +261,7 @@ class Observer:
         if not self.exact_by_rank:
             spatial[:, :, 2].zero_()
             self._mark_pairwise(spatial[:, :, 2], cell, plan, rank)
-        if self.compiled:
-            vector = kernels.vector_features(cell, goal, on_goal, plan, self.scaled_row,
-                                             self.scaled_col, self.k, self._views)
-        else:
-            vector = self._vector(cell, goal, on_goal, plan)
-        return spatial, vector
+        return spatial
 
     def _mark_pairwise(self, ch2: torch.Tensor, cell: torch.Tensor, plan: torch.Tensor,
                        rank: torch.Tensor) -> None:
@@ -281,8 +274,10 @@ class Observer:
         bi, ii, jj, ss = ok.nonzero(as_tuple=True)
         ch2[bi, ii, dy[bi, ii, jj, ss], dx[bi, ii, jj, ss]] = 1.0
 
-    def _vector(self, cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
-                plan: torch.Tensor) -> torch.Tensor:
+    def vector(self, cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tensor,
+               plan: torch.Tensor) -> torch.Tensor:
+        """(B, N, 3 + 2k) float32 vector observations: cell, goal (B, N), on_goal (B, N) bool,
+        plan (B, N, >=k). The torch reference of ``kernels.vector_features``."""
         cells = torch.cat([cell.unsqueeze(-1), goal.unsqueeze(-1), plan[..., : self.k]], -1)
         rows = take(self.scaled_row, cells)  # (B, N, 2 + k)
         cols = take(self.scaled_col, cells)

@@ -1,8 +1,10 @@
-"""The env's internal state for B envs of N agents (flat cells are ``row * W + col``)."""
+"""The env's data types for B envs of N agents (flat cells are ``row * W + col``): the state a
+step backend advances, and the per-agent events of one step that the reward function reads."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import torch
 
@@ -89,4 +91,47 @@ class EnvState:
         return tuple(f.name for f in fields(self))
 
 
-__all__ = ["EnvState"]
+class StepEvents(NamedTuple):
+    """What happened to every agent in one step: the reward function's whole input.
+
+    Every step backend reports the same events (bit for bit), so one reward function serves
+    them all and can be replaced without touching a backend.
+
+    Attributes:
+        first_arrival: (B, N) bool, on its goal now and never before in the episode.
+        on_goal: (B, N) bool, on its goal after the step.
+        blocked: (B, N) bool, it tried to move (action != stay) but stayed.
+        path_conflict: (B, N) bool, it ended on a cell of a higher-priority agent's path that
+            was communicated to it (its intentions channel before the move).
+        dist_before, dist_after: (B, N) int64 distance to its goal before and after the step.
+        sinr_after: (B, N) float32 normalized SINR in [0, 1] at its new cell (the exposed map),
+            or None with the network off.
+    """
+
+    first_arrival: torch.Tensor
+    on_goal: torch.Tensor
+    blocked: torch.Tensor
+    path_conflict: torch.Tensor
+    dist_before: torch.Tensor
+    dist_after: torch.Tensor
+    sinr_after: torch.Tensor | None = None
+
+
+class StepResult(NamedTuple):
+    """One step as a backend reports it to the env.
+
+    Attributes:
+        events: what happened to every agent (the reward function's input).
+        terms: {name: (B, N) float32} the reward function's terms, in its ``term_names`` order.
+        total: (B, N) float32 reward.
+        link: (B, N) exposed SINR, SINR dB, rate and blackout at the new cells (network on),
+            else None; see ``network.link_values``.
+    """
+
+    events: StepEvents
+    terms: dict[str, torch.Tensor]
+    total: torch.Tensor
+    link: tuple[torch.Tensor, ...] | None
+
+
+__all__ = ["EnvState", "StepEvents", "StepResult"]
