@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -126,7 +127,8 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     cfg = EnvConfig()
-    obs_bytes = 4 * (4 * cfg.view_size**2 + cfg.vector_size)
+    shape = cfg.observation_shape
+    obs_bytes = 4 * (math.prod(shape.spatial) + shape.vector)  # float32 per agent-step
     python = None if args.no_pogema else ensure_pogema_venv()
     header = f"{'map':24s} {'N':>4s} {'B':>4s} {'panama/s':>10s} {'GB/s':>6s}"
     header += f" {'raw/s':>10s}" if args.raw else ""

@@ -1,10 +1,12 @@
 """The PANAMA environment: batched MAPF with priorities, intentions and an optional network.
 
 ``from panama.env import PanamaEnv, EnvConfig, make_env``; the Gymnasium adapter lives in
-``panama.env.gym`` (imports gymnasium, registers "panama/Panama-v0").
+``panama.env.gym`` (imports gymnasium, registers "panama/Panama-v0"). The TensorDict keys are in
+``panama.keys`` (``panama.env.keys`` re-exports them).
 """
 
 from panama.env import keys
+from panama.env.backends import BACKENDS, StepBackend
 from panama.env.config import EnvConfig, RewardConfig
 from panama.env.env import PanamaEnv
 from panama.env.factory import make_env
@@ -16,9 +18,12 @@ from panama.env.generator import (
     make_generator,
     pool_map_seeds,
 )
+from panama.env.reward import RewardFunction, RewardWeights, ShapedReward
+from panama.env.types import EnvState, StepEvents
 
 __all__ = [
-    "EnvConfig", "FixedInstances", "InstanceGenerator", "PanamaEnv", "RandomInstances",
-    "RewardConfig", "ScenarioInstances", "keys", "make_env", "make_generator",
+    "BACKENDS", "EnvConfig", "EnvState", "FixedInstances", "InstanceGenerator", "PanamaEnv",
+    "RandomInstances", "RewardConfig", "RewardFunction", "RewardWeights", "ScenarioInstances",
+    "ShapedReward", "StepBackend", "StepEvents", "keys", "make_env", "make_generator",
     "pool_map_seeds",
 ]

@@ -1,4 +1,10 @@
-"""PanamaEnv: the batched multi-agent path-finding env (TorchRL EnvBase), glue over pure pieces."""
+"""PanamaEnv: the batched multi-agent path-finding env (TorchRL EnvBase).
+
+Glue over small pieces, each replaceable: the generator (episodes), the observer (observations
+and their spec), the step backend (the transition, backends.py), the reward function (events ->
+rewards, reward.py), the network builder (D-Net link tables); this module holds the specs,
+resets, stages and the assembly of each step's TensorDict.
+"""
 
 from __future__ import annotations
 
@@ -16,18 +22,12 @@ from panama import keys
 from panama.env.backends import StepBackend, make_backend
 from panama.env.config import EnvConfig
 from panama.env.conflicts import move_table
-from panama.env.fields import FIELD_STORE, path_rows, table_dtype
+from panama.env.episodes import hand_built, merge_partial_reset, start_episodes
+from panama.env.fields import FIELD_STORE, table_dtype
 from panama.env.generator import InstanceGenerator, make_generator
 from panama.env.metrics import episode_spec, episode_values, info_spec, info_values
-from panama.env.network import (
-    LinkTables,
-    NetworkBuilder,
-    default_builder,
-    link_tables,
-    link_values,
-)
+from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables, link_values
 from panama.env.observer import Observer
-from panama.env.priority import priority_ranks
 from panama.env.reward import (
     RewardFunction,
     RewardWeights,
@@ -270,70 +270,19 @@ class PanamaEnv(EnvBase):
 
     def _reset_proc_data(self, tensordict: TensorDictBase | None,
                          tensordict_reset: TensorDictBase) -> TensorDictBase:
-        """Partial resets without TorchRL's ``where`` over every leaf of the batch.
-
-        TorchRL merges the reset output into the input TensorDict leaf by leaf. Here the
-        observations are taken whole from the reset output, which already holds the running
-        envs' current observations (they are computed from the state, which only the reset rows
-        changed); the small leaves are copied with the reset rows replaced, and entries the
-        reset does not produce (the action, ...) get 0 there, as TorchRL pads them. The result
-        equals TorchRL's (tested), and no tensor of the input is written: the input's leaves
-        are usually the ``"next"`` entries of the step that just ended.
-        """
+        """Partial resets without TorchRL's ``where`` over every leaf of the batch (see
+        ``episodes.merge_partial_reset``)."""
         rows, self._partial_rows = self._partial_rows, None
         if rows is None or tensordict is None:
             return super()._reset_proc_data(tensordict, tensordict_reset)
-        tensordict.pop(keys.RESET, None)
-        produced = dict(tensordict_reset.items(True, True))
-        held = dict(tensordict.items(True, True))
-        for key, value in held.items():
-            if key not in produced and isinstance(value, torch.Tensor):
-                value = value.clone()
-                value[rows] = 0
-                tensordict.set(key, value)
-        for key, value in produced.items():
-            if key not in _STATE_OBSERVATIONS:
-                target = held.get(key)
-                if target is None or target.shape != value.shape or target.dtype != value.dtype:
-                    target = torch.zeros_like(value)
-                else:
-                    target = target.clone()
-                target[rows] = value[rows]
-                value = target
-            tensordict.set(key, value)
-        return tensordict
+        return merge_partial_reset(tensordict, tensordict_reset, rows, _STATE_OBSERVATIONS)
 
     def _new_episodes(self, rows: torch.Tensor) -> None:
         tasks = [self._generator.sample(self._rng, self._pool) for _ in range(rows.numel())]
         tiebreak = np.stack([self._rng.permutation(self.num_agents) for _ in tasks])
-        self._install(rows, np.array([t.map_index for t in tasks]),
-                      np.stack([t.starts for t in tasks]), np.stack([t.goals for t in tasks]),
-                      tiebreak)
-
-    def _install(self, rows: torch.Tensor, map_ids: np.ndarray, starts: np.ndarray,
-                 goals: np.ndarray, tiebreak: np.ndarray) -> None:
-        """Start new episodes in env rows (R,): map_ids (R,), starts/goals (R, N, 2),
-        tiebreak (R, N)."""
-        s, dev, w = self.state, self.device, self.width
-        for r, m, g in zip(rows.tolist(), map_ids, goals, strict=True):
-            FIELD_STORE.lookup(self._pool[int(m)], g, self._plan_len, out=s.paths[r])
-        st = torch.as_tensor(starts, dtype=torch.int64, device=dev)
-        gl = torch.as_tensor(goals, dtype=torch.int64, device=dev)
-        cell, goal = st[..., 0] * w + st[..., 1], gl[..., 0] * w + gl[..., 1]  # (R, N)
-        mid = torch.as_tensor(map_ids, dtype=torch.int64, device=dev)
-        tb = torch.as_tensor(tiebreak, dtype=torch.int64, device=dev)
-        d, plan = path_rows(s.paths, cell, rows)
-        on_goal = cell == goal
-        rank = priority_ranks(d, on_goal, tb)
-        zeros = torch.zeros(len(rows), dtype=torch.int64, device=dev)
-        s.assign_rows(
-            rows, cell=cell, goal=goal, map_id=mid, free=self._pool_free[mid],
-            tiebreak=tb, rank=rank, plan=plan, d=d, on_goal=on_goal, reached=on_goal,
-            arrival=torch.zeros_like(cell), t=zeros, collisions=zeros, path_conflicts=zeros,
-            sinr_sum=zeros.double(), sinr_min=torch.full((len(rows),), float("inf"), device=dev),
-            blackout_steps=zeros,
-        )
-        self.observer.load(rows, mid, cell, plan, rank)
+        start_episodes(self.state, self.observer, rows, self._pool, self._pool_free,
+                       np.array([t.map_index for t in tasks]), np.stack([t.starts for t in tasks]),
+                       np.stack([t.goals for t in tasks]), tiebreak)
 
     def set_state(self, starts: np.ndarray, goals: np.ndarray, tiebreak: np.ndarray | None = None,
                   env_ids: Sequence[int] | None = None, map_index: int = 0) -> TensorDictBase:
@@ -351,19 +300,11 @@ class PanamaEnv(EnvBase):
         if self._state is None:
             self.reset()
         ids = list(range(self._nb)) if env_ids is None else [int(i) for i in env_ids]
-        n, r = self.num_agents, len(ids)
-        st = np.broadcast_to(np.asarray(starts, dtype=np.int64), (r, n, 2)).copy()
-        gl = np.broadcast_to(np.asarray(goals, dtype=np.int64), (r, n, 2)).copy()
-        tb = np.arange(n) if tiebreak is None else np.asarray(tiebreak, dtype=np.int64)
-        tb = np.broadcast_to(tb, (r, n)).copy()
-        grid = self._pool[map_index]
-        for cells in (st, gl):
-            if not grid.is_free(cells).all() or any(len(np.unique(c, axis=0)) != n for c in cells):
-                raise ValueError("starts and goals must be distinct free cells of the map")
-        if any(sorted(row.tolist()) != list(range(n)) for row in tb):
-            raise ValueError("tiebreak must be a permutation of 0..N-1")
+        r = len(ids)
+        st, gl, tb = hand_built(self._pool[map_index], starts, goals, tiebreak, r, self.num_agents)
         rows = torch.as_tensor(ids, dtype=torch.int64, device=self.device)
-        self._install(rows, np.full(r, map_index), st, gl, tb)
+        start_episodes(self.state, self.observer, rows, self._pool, self._pool_free,
+                       np.full(r, map_index), st, gl, tb)
         return self._output(step=None)
 
     # ---------------------------------------------------------------------------------- step

@@ -8,11 +8,12 @@ import torch
 
 from panama.env.config import EnvConfig
 from panama.env.env import PanamaEnv
+from panama.env.reward import RewardFunction
 
 
 def make_env(cfg: EnvConfig | None = None, batch_size: Sequence[int] = (),
              device: torch.device | str = "cpu", seed: int | None = None,
-             backend: str = "auto") -> PanamaEnv:
+             backend: str = "auto", reward_fn: RewardFunction | None = None) -> PanamaEnv:
     """Build a :class:`PanamaEnv`; a top-level function, so it pickles by reference.
 
     Args:
@@ -21,8 +22,11 @@ def make_env(cfg: EnvConfig | None = None, batch_size: Sequence[int] = (),
         device: torch device.
         seed: pool / episode seed (default ``cfg.seed``).
         backend: "auto", "torch" or "compiled" (see :class:`PanamaEnv`).
+        reward_fn: the reward function (default ``ShapedReward()``); a top-level class
+            instance, so that the factory still pickles.
     """
-    return PanamaEnv(cfg, batch_size=batch_size, device=device, seed=seed, backend=backend)
+    return PanamaEnv(cfg, batch_size=batch_size, device=device, seed=seed, backend=backend,
+                     reward_fn=reward_fn)
 
 
 __all__ = ["make_env"]

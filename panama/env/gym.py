@@ -22,11 +22,12 @@ import torch
 from gymnasium import spaces
 from tensordict import TensorDictBase
 
-from panama.env import keys
+from panama import keys
 from panama.env.config import EnvConfig
 from panama.env.env import PanamaEnv
 
 ENV_ID = "panama/Panama-v0"
+_SPATIAL, _VECTOR = keys.leaf(keys.SPATIAL), keys.leaf(keys.VECTOR)  # the observation dict's keys
 
 
 def _numpy(td: TensorDictBase) -> dict[str, Any]:
@@ -50,16 +51,16 @@ class PanamaGymEnv(gymnasium.Env):
             EnvConfig(**{**cfg.__dict__, **overrides}) if overrides else cfg)
         self.env = PanamaEnv(cfg, batch_size=(), device=device)
         self.render_mode = render_mode
-        n, v = cfg.num_agents, cfg.view_size
+        n, shape = cfg.num_agents, cfg.observation_shape
         self.observation_space = spaces.Dict({
-            "spatial": spaces.Box(0.0, 1.0, shape=(n, 4, v, v), dtype=np.float32),
-            "vector": spaces.Box(-1.0, 1.0, shape=(n, cfg.vector_size), dtype=np.float32),
+            _SPATIAL: spaces.Box(0.0, 1.0, shape=(n, *shape.spatial), dtype=np.float32),
+            _VECTOR: spaces.Box(-1.0, 1.0, shape=(n, shape.vector), dtype=np.float32),
         })
         self.action_space = spaces.MultiDiscrete(np.full(n, 5, dtype=np.int64))
         self._td: TensorDictBase | None = None
 
     def _obs(self, td: TensorDictBase) -> dict[str, np.ndarray]:
-        return {"spatial": td[keys.SPATIAL].cpu().numpy(), "vector": td[keys.VECTOR].cpu().numpy()}
+        return {_SPATIAL: td[keys.SPATIAL].cpu().numpy(), _VECTOR: td[keys.VECTOR].cpu().numpy()}
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
@@ -76,7 +77,7 @@ class PanamaGymEnv(gymnasium.Env):
         td = self._td.clone(recurse=False)
         td[keys.ACTION] = torch.as_tensor(np.asarray(action), dtype=torch.int64,
                                           device=self.env.device).reshape(-1)
-        nxt = self.env.step(td)["next"]
+        nxt = self.env.step(td)[keys.NEXT]
         self._td = nxt
         reward = nxt[keys.REWARD].squeeze(-1)
         info = {

@@ -112,9 +112,9 @@ def rollout(
                 break
             td = env.step(policy(td))
             cells.append(env.state.cell.cpu().clone())
-            finished = td.get(("next", keys.TERMINATED)).reshape(b).cpu()
+            finished = td.get((keys.NEXT, keys.TERMINATED)).reshape(b).cpu()
             end[(end < 0) & finished] = t
-            td = td.get("next")
+            td = td.get(keys.NEXT)
     wall = time.perf_counter() - t0
     flat = torch.stack(cells)  # (T+1, B, N)
     end[end < 0] = flat.shape[0] - 1

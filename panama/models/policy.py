@@ -8,36 +8,20 @@ has an empty shape, so it expands to whatever ``(*B, N)`` action shape it meets 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.data import Categorical
 from torchrl.modules import EGreedyModule, QValueModule
 
-from panama.env import keys as K
+from panama import keys as K
+from panama.keys import ACTION_VALUE, CHOSEN_ACTION_VALUE, ObservationShape
 from panama.models.qnet import DualStreamQNet, QNetConfig
-
-ACTION_VALUE = (K.AGENTS, "action_value")
-CHOSEN_ACTION_VALUE = (K.AGENTS, "chosen_action_value")
 
 # Networks by ``model.name``; each builder takes (cfg, spatial_shape, vector_dim).
 MODELS: dict[str, Callable[[QNetConfig, tuple[int, int, int], int], nn.Module]] = {
     "dual_stream": DualStreamQNet,
 }
-
-
-@dataclass(frozen=True)
-class ObservationShape:
-    """Per-agent observation sizes the network is built for.
-
-    Attributes:
-        spatial: (C, V, V) of ``("agents", "observation", "spatial")``.
-        vector: D of ``("agents", "observation", "vector")``.
-    """
-
-    spatial: tuple[int, int, int] = (4, 15, 15)
-    vector: int = 13
 
 
 def build_qnet(cfg: QNetConfig, obs: ObservationShape) -> nn.Module:
@@ -83,3 +67,7 @@ def make_exploration(
         action_key=K.ACTION,
     )
     return TensorDictSequential(policy, egreedy), egreedy
+
+
+__all__ = ["ACTION_VALUE", "CHOSEN_ACTION_VALUE", "MODELS", "ObservationShape", "build_qnet",
+           "make_exploration", "make_qvalue_policy"]

@@ -25,11 +25,12 @@ from torchrl.data import (
 from torchrl.data.replay_buffers.scheduler import LinearScheduler
 from torchrl.data.replay_buffers.writers import TensorDictRoundRobinWriter
 
-from panama.models.policy import ObservationShape
+from panama import keys
+from panama.keys import ObservationShape
 from panama.training.compact import CompactObservations
 from panama.training.transitions import EXPERT
 
-PRIORITY_KEY = "td_error"
+PRIORITY_KEY = keys.PRIORITY
 
 
 @dataclass
@@ -99,7 +100,7 @@ class ProtectedPrefixWriter(TensorDictRoundRobinWriter):
         index = self.protected + (raw - self.protected) % free  # (M,) int64
         self._cursor = int(self.protected + (self._cursor + len(data) - self.protected) % free)
         self._write_count += len(data)
-        data.set("index", index)
+        data.set(keys.INDEX, index)
         self._storage.set(index, data)
         self._mark_update_entities(index)
         return index
@@ -171,7 +172,7 @@ def update_priorities(
     expert = sample.get(EXPERT, None)
     if expert_bonus and expert is not None:
         priority = priority + expert_bonus * expert.reshape(-1).float().cpu()
-    rb.update_priority(sample.get("index"), priority)
+    rb.update_priority(sample.get(keys.INDEX), priority)
 
 
 def bytes_per_transition(rb: TensorDictPrioritizedReplayBuffer) -> float:

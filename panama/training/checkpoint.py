@@ -91,8 +91,8 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
 
 
 def observation_shape(env_cfg: EnvConfig) -> ObservationShape:
-    v = env_cfg.view_size
-    return ObservationShape(spatial=(4, v, v), vector=env_cfg.vector_size)
+    """The observation sizes a network for ``env_cfg`` is built for (``panama.keys``)."""
+    return env_cfg.observation_shape
 
 
 def env_config_from_dict(data: dict[str, Any]) -> EnvConfig:

@@ -26,9 +26,9 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.collectors import BaseCollector, Collector, MultiAsyncCollector, MultiSyncCollector
 from torchrl.envs import EnvBase, RewardSum, TransformedEnv
 
-from panama.env import EnvConfig, keys, make_env
-
-EPISODE_REWARD = (keys.AGENTS, "episode_reward")  # (*B, N, 1) running per-agent return
+from panama import keys
+from panama.env import EnvConfig, make_env
+from panama.keys import EPISODE_REWARD
 
 
 @dataclass
@@ -202,9 +202,9 @@ def finished_episodes(batch: TensorDictBase) -> TensorDict:
     sum_of_costs, isr, collisions, path_conflicts, and SINR/blackouts with the network on) plus
     ``return``, the agents' mean undiscounted return. Each is ``(E,)``.
     """
-    done = batch.get(("next", keys.DONE)).squeeze(-1)  # (*B, T) bool
-    ended = batch.get(("next", keys.EPISODE))[done]  # (E,) leaves (E, 1)
+    done = batch.get((keys.NEXT, keys.DONE)).squeeze(-1)  # (*B, T) bool
+    ended = batch.get((keys.NEXT, keys.EPISODE))[done]  # (E,) leaves (E, 1)
     out = ended.apply(lambda x: x.squeeze(-1).to(torch.float32))
-    ret = batch.get(("next", *EPISODE_REWARD))[done]  # (E, N, 1)
-    out.set("return", ret.mean(dim=(-2, -1)))
+    ret = batch.get((keys.NEXT, *EPISODE_REWARD))[done]  # (E, N, 1)
+    out.set(keys.EPISODE_RETURN, ret.mean(dim=(-2, -1)))
     return out

@@ -16,10 +16,11 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.envs.transforms import Transform
 
-from panama.env import keys as K
+from panama import keys as K
 
 _BITS = torch.arange(8, dtype=torch.uint8)  # (8,) bit positions, least significant first
 _Q_LEVELS = 255.0
+_SPATIAL, _VECTOR = K.leaf(K.SPATIAL), K.leaf(K.VECTOR)  # leaves under an observation prefix
 
 
 def pack_bits(binary: torch.Tensor) -> torch.Tensor:
@@ -53,7 +54,7 @@ class CompactObservations(Transform):
 
     def __init__(
         self,
-        spatial_shape: tuple[int, int, int] = (4, 15, 15),
+        spatial_shape: tuple[int, int, int] = K.ObservationShape().spatial,
         binary_channels: tuple[int, ...] = (0, 1, 2),
         quantized_channels: tuple[int, ...] = (3,),
         vector_dtype: str = "float16",
@@ -76,34 +77,34 @@ class CompactObservations(Transform):
     # -- the two observation keys of one transition: t and next ---------------------------
     @staticmethod
     def _prefixes() -> tuple[tuple[str, ...], tuple[str, ...]]:
-        return (K.AGENTS, "observation"), ("next", K.AGENTS, "observation")
+        return K.OBSERVATION, (K.NEXT, *K.OBSERVATION)
 
     def _encode_obs(self, td: TensorDictBase, prefix: tuple[str, ...]) -> None:
-        spatial = td.get((*prefix, "spatial"))  # (M, C, V, V) float32
+        spatial = td.get((*prefix, _SPATIAL))  # (M, C, V, V) float32
         binary = spatial[:, self.binary_channels].reshape(spatial.shape[0], -1)
         if self.validate and not ((binary == 0) | (binary == 1)).all():
             raise ValueError(f"channels {self.binary_channels} of {prefix} are not binary")
         quant = spatial[:, self.quantized_channels].clamp(0.0, 1.0).mul(_Q_LEVELS).round()
-        td.set((*prefix, "spatial_bits"), pack_bits(binary))
-        td.set((*prefix, "spatial_q"), quant.to(torch.uint8))
-        td.del_((*prefix, "spatial"))
-        vector = td.get((*prefix, "vector"))
-        td.set((*prefix, "vector"), vector.to(self.vector_dtype))
+        td.set((*prefix, K.SPATIAL_BITS), pack_bits(binary))
+        td.set((*prefix, K.SPATIAL_Q), quant.to(torch.uint8))
+        td.del_((*prefix, _SPATIAL))
+        vector = td.get((*prefix, _VECTOR))
+        td.set((*prefix, _VECTOR), vector.to(self.vector_dtype))
 
     def _decode_obs(self, td: TensorDictBase, prefix: tuple[str, ...]) -> None:
         c, v, w = self.spatial_shape
-        packed = td.get((*prefix, "spatial_bits"))  # (M, bytes) uint8
+        packed = td.get((*prefix, K.SPATIAL_BITS))  # (M, bytes) uint8
         m = packed.shape[0]
         spatial = packed.new_empty((m, c, v, w), dtype=torch.float32)
         spatial[:, self.binary_channels] = unpack_bits(packed, self._num_flags).reshape(
             m, len(self.binary_channels), v, w
         )
-        quant = td.get((*prefix, "spatial_q")).to(torch.float32) / _Q_LEVELS
+        quant = td.get((*prefix, K.SPATIAL_Q)).to(torch.float32) / _Q_LEVELS
         spatial[:, self.quantized_channels] = quant
-        td.del_((*prefix, "spatial_bits"))
-        td.del_((*prefix, "spatial_q"))
-        td.set((*prefix, "spatial"), spatial)
-        td.set((*prefix, "vector"), td.get((*prefix, "vector")).to(torch.float32))
+        td.del_((*prefix, K.SPATIAL_BITS))
+        td.del_((*prefix, K.SPATIAL_Q))
+        td.set((*prefix, _SPATIAL), spatial)
+        td.set((*prefix, _VECTOR), td.get((*prefix, _VECTOR)).to(torch.float32))
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
         """Encode (``extend``): returns a shallow copy; the caller's data is left untouched."""

@@ -27,7 +27,8 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
-from panama.env import EnvConfig, keys, pool_map_seeds
+from panama import keys
+from panama.env import EnvConfig, pool_map_seeds
 
 
 @dataclass
@@ -172,10 +173,10 @@ def greedy_evaluation(
         for _ in range(env.max_steps):
             td.set(keys.ACTION, policy(td.to(device)).get(keys.ACTION).to(td.device))
             td = env.step(td)
-            episode = td.get(("next", keys.EPISODE))
+            episode = td.get((keys.NEXT, keys.EPISODE))
             if final is None:
                 final = episode.clone()
-            new = td.get(("next", keys.DONE)).reshape(rows) & ~finished
+            new = td.get((keys.NEXT, keys.DONE)).reshape(rows) & ~finished
             final[new] = episode[new]
             finished |= new
             if finished.all():

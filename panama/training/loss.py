@@ -34,15 +34,15 @@ from tensordict.nn import TensorDictSequential
 from torch import nn
 from torchrl.objectives import DQNLoss, ValueEstimators
 
-from panama.env import keys as K
+from panama import keys as K
 from panama.models.policy import ACTION_VALUE, CHOSEN_ACTION_VALUE
 from panama.training.precision import autocast
 from panama.training.transitions import DISCOUNT, EXPERT
 
-_NEXT_SPATIAL = ("next", *K.SPATIAL)
-_NEXT_VECTOR = ("next", *K.VECTOR)
-_REWARD = ("next", *K.REWARD)
-_TERMINATED = ("next", K.AGENTS, "terminated")
+_NEXT_SPATIAL = (K.NEXT, *K.SPATIAL)
+_NEXT_VECTOR = (K.NEXT, *K.VECTOR)
+_REWARD = (K.NEXT, *K.REWARD)
+_TERMINATED = (K.NEXT, *K.AGENT_TERMINATED)
 
 
 @dataclass
@@ -228,7 +228,7 @@ class QLoss(nn.Module):
             alive = 1.0 - sample.get(_TERMINATED).reshape(-1).float()
             y = reward + discount * alive * next_value  # (M,)
         chosen = q.gather(1, action[:, None]).squeeze(1)  # (M,)
-        weights = sample.get("priority_weight", None)
+        weights = sample.get(K.PRIORITY_WEIGHT, None)
         weights = torch.ones_like(chosen) if weights is None else weights.reshape(-1).float()
         td_loss = _weighted_mean(self.elementwise(chosen, y), weights)
         total, margin_value, share = td_loss, 0.0, 0.0

@@ -13,6 +13,8 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
+from panama import keys
+
 log = logging.getLogger("panama.training")
 
 
@@ -59,7 +61,7 @@ class EpisodeStats:
 
     def add(self, episodes: TensorDictBase) -> None:
         """``episodes``: (E,) leaves from ``collector.finished_episodes``."""
-        self._recent.extend(episodes.get("success").tolist())
+        self._recent.extend(episodes.get(keys.leaf(keys.EP_SUCCESS)).tolist())
         for key, value in episodes.items():
             self._sums[key] = self._sums.get(key, 0.0) + float(value.sum())
         self._count += episodes.shape[0]

@@ -25,11 +25,10 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict, TensorDictBase
 
-from panama.env import keys as K
+from panama import keys as K
+from panama.keys import DISCOUNT, EXPERT, MASK
 
-DISCOUNT = ("next", K.AGENTS, "discount")  # (M, 1) float32: gamma^k of the bootstrap
-EXPERT = (K.AGENTS, "expert")  # (M, 1) bool: the action is a demonstration's
-MASK = "mask"  # (*B, T) bool, optional in a batch: the step exists
+L = K.leaf
 
 
 def _shift(x: torch.Tensor, j: int, fill: float | bool) -> torch.Tensor:
@@ -86,33 +85,34 @@ def per_agent_transitions(
     flat = batch.reshape(-1, batch.shape[-1])  # (B, T)
     b, t = flat.shape
     agents = flat.get(K.AGENTS)  # (B, T, N)
-    nxt = flat.get(("next", K.AGENTS))
+    nxt = flat.get((K.NEXT, K.AGENTS))
     n = agents.batch_size[-1]
-    terminated = flat.get(("next", "terminated")).reshape(b, t)  # (B, T) bool
-    truncated = flat.get(("next", "truncated")).reshape(b, t)
+    terminated = flat.get((K.NEXT, K.TERMINATED)).reshape(b, t)  # (B, T) bool
+    truncated = flat.get((K.NEXT, K.TRUNCATED)).reshape(b, t)
     done = terminated | truncated
-    returns, k = n_step_returns(nxt.get("reward"), done, n_step, gamma)
+    returns, k = n_step_returns(nxt.get(L(K.REWARD)), done, n_step, gamma)
     last = torch.arange(t).expand(b, t) + k - 1  # (B, T) index of the window's last step
     rows = torch.arange(b)[:, None].expand(b, t)
-    end_obs = nxt.get("observation")[rows, last]  # (B, T, N, ...)
+    end_obs = nxt.get(L(K.OBSERVATION))[rows, last]  # (B, T, N, ...)
     end_term = terminated[rows, last][..., None, None].expand(b, t, n, 1)  # (B, T, N, 1)
     end_trunc = truncated[rows, last][..., None, None].expand(b, t, n, 1)
     discount = (gamma ** k.to(torch.float64)).to(torch.float32)[..., None, None]
     now = TensorDict(
-        observation=agents.get("observation"), action=agents.get("action"), batch_size=(b, t, n)
+        {L(K.OBSERVATION): agents.get(L(K.OBSERVATION)), L(K.ACTION): agents.get(L(K.ACTION)),
+         L(EXPERT): torch.full((b, t, n, 1), expert, dtype=torch.bool)},
+        batch_size=(b, t, n),
     )
-    now.set("expert", torch.full((b, t, n, 1), expert, dtype=torch.bool))
     later = TensorDict(
-        observation=end_obs,
-        reward=returns,
-        terminated=end_term.clone(),
-        truncated=end_trunc.clone(),
-        done=end_term | end_trunc,
-        discount=discount.expand(b, t, n, 1).clone(),
+        {L(K.OBSERVATION): end_obs,
+         L(K.REWARD): returns,
+         K.TERMINATED: end_term.clone(),
+         K.TRUNCATED: end_trunc.clone(),
+         K.DONE: end_term | end_trunc,
+         L(DISCOUNT): discount.expand(b, t, n, 1).clone()},
         batch_size=(b, t, n),
     )
     out = TensorDict(
-        {K.AGENTS: now, "next": TensorDict({K.AGENTS: later}, batch_size=(b, t, n))},
+        {K.AGENTS: now, K.NEXT: TensorDict({K.AGENTS: later}, batch_size=(b, t, n))},
         batch_size=(b, t, n),
     )
     if MASK in flat:
