@@ -11,7 +11,7 @@ STAY, UP, DOWN, LEFT, RIGHT = range(5)
 
 
 def ascii_env(text: str, starts, goals, tiebreak=None, batch_size=(), network_builder=None,
-              **cfg) -> PanamaEnv:
+              backend="auto", reward_fn=None, **cfg) -> PanamaEnv:
     """A PanamaEnv on an ASCII map with fixed starts/goals; ``set_state`` applied with
     ``tiebreak`` (default: lower agent id wins ties)."""
     grid = parse_ascii(text)
@@ -21,7 +21,7 @@ def ascii_env(text: str, starts, goals, tiebreak=None, batch_size=(), network_bu
     cfg.setdefault("waypoints", 2)
     config = EnvConfig(num_agents=len(starts), **cfg)
     env = PanamaEnv(config, batch_size=batch_size, generator=FixedInstances(grid, starts, goals),
-                    network_builder=network_builder)
+                    network_builder=network_builder, backend=backend, reward_fn=reward_fn)
     env.reset()
     env.set_state(starts, goals, tiebreak=tiebreak)
     return env
