@@ -200,6 +200,9 @@ def _bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, path_con
 
 
 _NO_SINR = np.zeros((0, 0), np.float32)
+_T = torch.Tensor
+# first, reached, arrival, t, collisions, path_conflicts, then terms and total (or None, None)
+Bookkeeping = tuple[_T, _T, _T, _T, _T, _T, _T | None, _T | None]
 _NO_WEIGHTS = RewardWeights(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
 
 
@@ -207,7 +210,7 @@ def bookkeeping(on_goal: torch.Tensor, on_goal_old: torch.Tensor, reached: torch
                 arrival: torch.Tensor, t: torch.Tensor, collisions: torch.Tensor,
                 path_conflicts: torch.Tensor, blocked: torch.Tensor, conflict: torch.Tensor,
                 d_old: torch.Tensor, d_new: torch.Tensor, sinr: torch.Tensor | None,
-                weights: RewardWeights | None) -> tuple[torch.Tensor, ...]:
+                weights: RewardWeights | None) -> Bookkeeping:
     """First arrivals and episode counters of one step and, given ``weights``, the terms of
     :class:`~panama.env.reward.ShapedReward` in the same pass (the same float operations:
     float32 terms, the shaping term in float64 without fused multiply-add, summed left to

@@ -61,7 +61,7 @@ class ShapedReward:
     network term (docs/env.md table), each reported separately. Torch ops, so it runs anywhere.
     """
 
-    term_names = keys.REWARD_TERM_NAMES
+    term_names: tuple[str, ...] = keys.REWARD_TERM_NAMES
 
     def __call__(self, events: StepEvents, weights: RewardWeights) -> RewardTerms:
         w, blocked = weights, events.blocked

@@ -28,7 +28,8 @@ def build_qnet(cfg: QNetConfig, obs: ObservationShape) -> nn.Module:
     """The plain Q-network named by ``cfg.name`` for observations of shape ``obs``."""
     if cfg.name not in MODELS:
         raise KeyError(f"unknown model {cfg.name!r}; known: {sorted(MODELS)}")
-    return MODELS[cfg.name](cfg, tuple(obs.spatial), int(obs.vector))
+    c, v, w = (int(x) for x in obs.spatial)
+    return MODELS[cfg.name](cfg, (c, v, w), int(obs.vector))
 
 
 def make_qvalue_policy(qnet: nn.Module, num_actions: int = 5) -> TensorDictSequential:
