@@ -82,7 +82,7 @@ def blackout_lower_bound(
         d = int(d_to_goal[i, starts[i, 0], starts[i, 1]])
         if d < 0:
             raise ValueError(f"agent {i}: goal {tuple(goals[i])} unreachable from {tuple(starts[i])}")
-        budget = int(math.floor(d * (1.0 + slack) + 1e-9))
+        budget = math.floor(d * (1.0 + slack) + 1e-9)
         ds = np.where(d_from_start[i] < 0, budget + 1, d_from_start[i])
         dg = np.where(d_to_goal[i] < 0, budget + 1, d_to_goal[i])
         out[i] = _fewest(free, black, ds, dg, starts[i], goals[i], budget)
