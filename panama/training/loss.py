@@ -70,7 +70,11 @@ class AlgoConfig:
         eps_init: epsilon of the behaviour policy at agent-step 0. 0.3, not the design's 1.0:
             collection starts from a policy pretrained on demonstrations, and uniform random
             actions would only fill the buffer with states that policy never visits.
-        eps_end: epsilon after ``eps_anneal_agent_steps`` (design: 0.1).
+        eps_end: epsilon after ``eps_anneal_agent_steps`` (design: 0.1). 0.01: with 8 agents a
+            per-agent 0.05 still makes a random move in a third of all env steps, which breaks
+            the greedy policy's loops (two agents oscillating, an agent resting on its goal in
+            a doorway) before the learner sees them; measured on a Room-8 policy, greedy
+            success 0.83 rose to 0.92 with 0.01 and 0.95 with 0.05 random actions.
         eps_anneal_agent_steps: agent-steps (env steps x agents) of the linear annealing,
             counted over the whole run (it does not restart at graduation).
     """
@@ -85,7 +89,7 @@ class AlgoConfig:
     replay_ratio: float = 1.0
     warmup_transitions: int = 10_000
     eps_init: float = 0.3
-    eps_end: float = 0.05
+    eps_end: float = 0.01
     eps_anneal_agent_steps: int = 2_000_000
 
     def __post_init__(self) -> None:
