@@ -17,6 +17,7 @@ algo:
   eps_init: 1.0
   eps_end: 0.1
   eps_anneal_agent_steps: 5000000
+  advantage_alpha: 0.0
 optim:
   lr: 1.0e-4
   lr_scaling: none

@@ -77,6 +77,14 @@ class AlgoConfig:
             success 0.83 rose to 0.92 with 0.01 and 0.95 with 0.05 random actions.
         eps_anneal_agent_steps: agent-steps (env steps x agents) of the linear annealing,
             counted over the whole run (it does not restart at graduation).
+        advantage_alpha: advantage learning (Bellemare et al., AAAI 2016, "Increasing the
+            Action Gap"): the target subtracts ``alpha * (max_b Q'(s, b) - Q'(s, a))`` with the
+            target network Q', which widens every suboptimal action's gap by up to a factor
+            1 / (1 - alpha) and keeps the optimal policy. 0 = plain (Double) DQN, the design;
+            0.9 as in that paper: with the design's small rewards the gaps between waiting,
+            stepping aside and pressing on are below the network's error, and the greedy
+            policy falls into loops (two agents backing off from each other forever) that an
+            epsilon of noise breaks.
     """
 
     gamma: float = 0.99
@@ -91,8 +99,11 @@ class AlgoConfig:
     eps_init: float = 0.3
     eps_end: float = 0.01
     eps_anneal_agent_steps: int = 2_000_000
+    advantage_alpha: float = 0.9
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.advantage_alpha < 1.0:
+            raise ValueError(f"algo.advantage_alpha must be in [0, 1), got {self.advantage_alpha}")
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError("algo.gamma must be in (0, 1]")
         if not 0.0 < self.tau <= 1.0:
@@ -204,6 +215,7 @@ class QLoss(nn.Module):
         self.qnet = qnet
         self.target = copy.deepcopy(qnet).requires_grad_(False)
         self.double_dqn, self.tau = cfg.double_dqn, cfg.tau
+        self.advantage_alpha = cfg.advantage_alpha
         self.elementwise = _LOSSES[cfg.loss_function]
         self.margin, self.margin_weight = margin, margin_weight
         self.precision, self.device = cfg.precision, torch.device(device)
@@ -225,12 +237,18 @@ class QLoss(nn.Module):
                 spatial, vector = sample.get(_NEXT_SPATIAL), sample.get(_NEXT_VECTOR)
                 next_target = self.target(spatial, vector).float()
                 select = self.qnet(spatial, vector).float() if self.double_dqn else next_target
+                here = None
+                if self.advantage_alpha > 0:
+                    here = self.target(sample.get(K.SPATIAL), sample.get(K.VECTOR)).float()
         with torch.no_grad():
             next_value = next_target.gather(1, select.argmax(1, keepdim=True)).squeeze(1)
             reward = sample.get(_REWARD).reshape(-1)
             discount = sample.get(DISCOUNT).reshape(-1)
             alive = 1.0 - sample.get(_TERMINATED).reshape(-1).float()
             y = reward + discount * alive * next_value  # (M,)
+            if here is not None:  # advantage learning: widen the action gap
+                gap = here.max(1).values - here.gather(1, action[:, None]).squeeze(1)
+                y = y - self.advantage_alpha * gap
         chosen = q.gather(1, action[:, None]).squeeze(1)  # (M,)
         weights = sample.get("priority_weight", None)
         weights = torch.ones_like(chosen) if weights is None else weights.reshape(-1).float()

@@ -27,9 +27,10 @@ SMALL = QNetConfig(conv_channels=[8], conv_strides=[2], vector_hidden=[16], head
 
 
 def _setup(double_dqn: bool = True, seed: int = 0, **kw) -> tuple[torch.nn.Module, QLoss]:
+    """Plain (Double) DQN targets: advantage learning off, checked on its own below."""
     torch.manual_seed(seed)
     qnet = build_qnet(SMALL, ObservationShape())
-    loss = QLoss(qnet, AlgoConfig(double_dqn=double_dqn, precision="fp32"), **kw)
+    loss = QLoss(qnet, AlgoConfig(double_dqn=double_dqn, precision="fp32", advantage_alpha=0.0), **kw)
     # a target network that differs from the online one, so a' and Q_target(a') disagree
     with torch.no_grad():
         for p in loss.target.parameters():
@@ -84,6 +85,24 @@ def test_td_target_and_weighted_huber_match_direct_computation(make_batch, doubl
     assert parts["margin"] == 0.0
     assert items.get(("next", "agents", "truncated")).any()  # the batch exercises truncation
     assert items.get(("next", "agents", "terminated")).any()
+
+
+def test_advantage_learning_target_matches_direct_computation(make_batch):
+    torch.manual_seed(0)
+    qnet = build_qnet(SMALL, ObservationShape())
+    loss = QLoss(qnet, AlgoConfig(precision="fp32", advantage_alpha=0.9))
+    with torch.no_grad():
+        for p in loss.target.parameters():
+            p.add_(0.3 * torch.randn_like(p))
+    items = _items(make_batch, n_step=3)
+    _, pred, y, _ = _direct(qnet, loss.target, items, double_dqn=True)
+    with torch.no_grad():
+        q_here = loss.target(items.get(SPATIAL), items.get(VECTOR))  # target net at s
+    a = items.get(("agents", "action"))
+    gap = q_here.max(1).values - q_here.gather(1, a[:, None]).squeeze(1)
+    assert (gap >= 0).all() and (gap > 0).any()
+    _, abs_td, _ = loss(items)
+    torch.testing.assert_close(abs_td, (pred - (y - 0.9 * gap)).abs(), rtol=1e-5, atol=1e-6)
 
 
 @pytest.mark.parametrize("double_dqn", [True, False])
@@ -169,6 +188,8 @@ def test_learning_rate_scales_with_the_batch():
 
 
 def test_configs_validate():
+    with pytest.raises(ValueError, match="advantage_alpha"):
+        AlgoConfig(advantage_alpha=1.0)
     with pytest.raises(ValueError, match="eps_end"):
         AlgoConfig(eps_end=0.5, eps_init=0.1)
     with pytest.raises(ValueError, match="n_step"):
