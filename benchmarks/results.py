@@ -26,10 +26,14 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
+
 from panama import pretrained
+from panama.evaluation.blackout_bound import blackout_lower_bound
 from panama.evaluation.config import EvalConfig
+from panama.evaluation.links import kappa_db, sinr_db_map
 from panama.evaluation.reports import summarize, summary_markdown, write_csv
-from panama.evaluation.runner import run_evaluation
+from panama.evaluation.runner import build_instances, run_evaluation
 from panama.viz.plots import plot_results
 
 REPO = Path(__file__).resolve().parents[1]
@@ -55,6 +59,33 @@ def policies_for(network: bool) -> tuple[list[str], list[str]]:
     return have + list(planners), [p for p in learned if p not in have]
 
 
+def blackout_table(rows: list, cfg: EvalConfig, wireless_seed: int = 0) -> list[str]:
+    """Markdown: mean blackout agent-steps per (map, N) and policy beside the lower bound."""
+    bound: dict[tuple[str, int], list[float]] = {}
+    for inst in build_instances(cfg):
+        grid = inst.grid()
+        db = sinr_db_map(grid, wireless_seed)
+        if db is None:
+            continue
+        dark = np.nan_to_num(db, nan=np.inf) < kappa_db()
+        lb = blackout_lower_bound(grid.free, dark, inst.starts, inst.goals).sum()
+        bound.setdefault((inst.map_name, inst.num_agents), []).append(float(lb))
+    learned = sorted({r.policy for r in rows if r.policy.startswith("panama")})
+    head = "| map | N | " + " | ".join(learned) + " | lower bound |"
+    lines = ["## Blackout agent-steps against what any policy could reach", "",
+             "Mean over solved runs; lower bound: per agent the fewest blackout steps over paths at "
+             "most 10 % longer than its shortest (other agents ignored), summed.", "",
+             head, "|" + "---|" * (len(learned) + 3)]
+    for (map_name, n), values in sorted(bound.items()):
+        cells = []
+        for policy in learned:
+            got = [r.blackout_steps for r in rows
+                   if r.map == map_name and r.agents == n and r.policy == policy and r.solved]
+            cells.append(f"{np.mean(got):.1f}" if got else "–")
+        lines.append(f"| {map_name} | {n} | " + " | ".join(cells) + f" | {np.mean(values):.1f} |")
+    return [*lines, ""]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--movingai", type=Path, default=REPO.parent / "shared" / "movingai")
@@ -71,7 +102,7 @@ def main() -> None:
     agents = args.agents or list(QUICK_AGENTS if args.quick else FULL_AGENTS)
     time_limit = args.time_limit or (2.0 if args.quick else 10.0)
     assets = args.out.with_suffix("")  # docs/results/
-    rows, missing, t0 = [], [], time.perf_counter()
+    rows, missing, t0, cfg = [], [], time.perf_counter(), None
     for network in (False, True):
         policies, absent = policies_for(network)
         missing += absent
@@ -101,6 +132,8 @@ def main() -> None:
     if missing:
         lines += [f"Not shipped yet, so not in these tables: {', '.join(sorted(set(missing)))}.", ""]
     lines += [summary_markdown(summarize(rows), title="Summary").replace("# Summary", "## Summary"), ""]
+    if cfg is not None:
+        lines += blackout_table(rows, cfg)
     for name, file in plots.items():
         lines += [f"![{name}]({file.relative_to(args.out.parent).as_posix()})", ""]
     if gifs:
