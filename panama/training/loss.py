@@ -80,11 +80,13 @@ class AlgoConfig:
         advantage_alpha: advantage learning (Bellemare et al., AAAI 2016, "Increasing the
             Action Gap"): the target subtracts ``alpha * (max_b Q'(s, b) - Q'(s, a))`` with the
             target network Q', which widens every suboptimal action's gap by up to a factor
-            1 / (1 - alpha) and keeps the optimal policy. 0 = plain (Double) DQN, the design;
-            0.9 as in that paper: with the design's small rewards the gaps between waiting,
-            stepping aside and pressing on are below the network's error, and the greedy
-            policy falls into loops (two agents backing off from each other forever) that an
-            epsilon of noise breaks.
+            1 / (1 - alpha) and keeps the optimal policy. 0 = plain (Double) DQN, the design
+            and the default; that paper uses 0.9. Meant for small action gaps (with the
+            design's rewards, waiting, stepping aside and pressing on differ by less than the
+            network's error, and the greedy policy falls into loops an epsilon of noise
+            breaks). Switched on in the middle of stage 4 it made things worse (greedy success
+            0.73-0.79 over the next 2.2M agent-steps, 0.79-0.85 before): the gap is measured
+            with the current argmax, so it also entrenches the wrong greedy choices.
     """
 
     gamma: float = 0.99
@@ -99,7 +101,7 @@ class AlgoConfig:
     eps_init: float = 0.3
     eps_end: float = 0.01
     eps_anneal_agent_steps: int = 2_000_000
-    advantage_alpha: float = 0.9
+    advantage_alpha: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.advantage_alpha < 1.0:
