@@ -86,7 +86,10 @@ class EnvConfig:
         wireless: D-Net parameters (a ``WirelessConfig`` or a dict of its fields); ``None`` =
             ``panama.wireless.WirelessConfig()`` with the map family's default deployment.
         reward: reward weights.
-        seed: default seed (pool generation and episode sampling); ``env.set_seed`` overrides.
+        seed: default seed of the map pool and the episode stream; ``None`` (the default)
+            draws fresh OS entropy per env, so unseeded copies (TorchRL workers, Gymnasium
+            vector envs) play different episodes; an int reproduces exactly. ``env.set_seed``
+            and ``PanamaEnv(seed=...)`` override it, and ``env.seed`` tells the seed in use.
         field_cache_mb: bound of the process-wide cache of distance fields and successor tables.
     """
 
@@ -108,7 +111,7 @@ class EnvConfig:
     # need not import D-Net (it is imported lazily, only when the network is on)
     wireless: Any = None
     reward: RewardConfig = field(default_factory=RewardConfig)
-    seed: int = 0
+    seed: int | None = None
     field_cache_mb: int = 512
 
     def __post_init__(self) -> None:
@@ -117,8 +120,10 @@ class EnvConfig:
             raise ValueError(f"{owner}.map must be a family name or a .map path, got {self.map!r}")
         for name, lo in (("num_agents", 1), ("max_steps", 1), ("fov_radius", 1),
                          ("waypoints", 1), ("comm_steps", 1), ("map_pool_size", 1),
-                         ("seed", 0), ("field_cache_mb", 1)):
+                         ("field_cache_mb", 1)):
             require_int(f"{owner}.{name}", getattr(self, name), lo)
+        if self.seed is not None:
+            require_int(f"{owner}.seed", self.seed, 0)
         require_number(f"{owner}.comm_range_factor", self.comm_range_factor, nonneg=True)
         require_range(f"{owner}.swap_fraction", self.swap_fraction, 0.0, 1.0)
         require_range(f"{owner}.uniform_fraction", self.uniform_fraction, 0.0, 1.0)

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.data import Categorical, Composite
+from torchrl.data import Categorical, Composite, OneHot
 from torchrl.envs import EnvBase
 
 from panama import keys
@@ -36,6 +36,7 @@ from panama.env.reward import (
     terms_spec,
     zero_terms,
 )
+from panama.env.seeding import resolve_seed
 from panama.env.types import EnvState, StepResult
 from panama.maps import GridMap
 
@@ -50,6 +51,9 @@ _POOL_FIELDS = ("map", "map_pool_size", "swap_fraction", "uniform_fraction", "sc
 _OBS, _SPATIAL, _VECTOR = (keys.leaf(k) for k in (keys.OBSERVATION, keys.SPATIAL, keys.VECTOR))
 _TERMS, _INFO, _REWARD, _ACTION = (keys.leaf(k) for k in (keys.REWARD_TERMS, keys.INFO,
                                                            keys.REWARD, keys.ACTION))
+NUM_ACTIONS = 5  # stay, up, down, left, right
+# How ("agents", "action") is written: indices (*B, N) or one-hot vectors (*B, N, 5)
+ACTION_ENCODINGS = ("index", "one_hot")
 
 
 class PanamaEnv(EnvBase):
@@ -62,7 +66,9 @@ class PanamaEnv(EnvBase):
             on-goal flag, offsets of the next k planned cells / max(H, W) (padded with the goal).
         Also ("agents", "reward_terms", name) (*B, N, 1), ("agents", "info", ...) (*B, N) and
         ("episode", ...) (*B, 1) metrics; see docs/env.md.
-    Action: ("agents", "action") int64 (*B, N) in {0 stay, 1 up, 2 down, 3 left, 4 right}.
+    Action: ("agents", "action") int64 (*B, N) in {0 stay, 1 up, 2 down, 3 left, 4 right}
+        (``Categorical(5)``); with ``action_encoding="one_hot"``, bool (*B, N, 5) one-hot
+        vectors (``OneHot(5)``, what ``OneHotCategorical`` policies write).
     Reward: ("agents", "reward") float32 (*B, N, 1), the total of the reward function (default
         :class:`~panama.env.reward.ShapedReward`, the RewardConfig terms).
     Termination: "terminated" (*B, 1) when all agents stand on their goals; "truncated" at
@@ -79,7 +85,9 @@ class PanamaEnv(EnvBase):
         cfg: the configuration (defaults: ``EnvConfig()``).
         batch_size: () or (B,) (any shape works; it is flattened internally).
         device: where every tensor lives.
-        seed: seed of the map pool and of episode sampling (default ``cfg.seed``).
+        seed: seed of the map pool and of episode sampling (default ``cfg.seed``; when both are
+            None, fresh OS entropy, so unseeded copies differ). ``env.seed`` is the seed in
+            use; ``set_seed(s)`` and ``reset(seed=s)`` restart the pool and stream of ``s``.
         generator: where episodes come from (default from the config, see generator.py).
         network_builder: ``(grid, seed) -> NetworkView`` (default ``panama.wireless``).
         backend: the step implementation (see backends.py), chosen once: "auto" (compiled on
@@ -87,14 +95,21 @@ class PanamaEnv(EnvBase):
             Both give identical trajectories; "compiled" is faster per step on CPU.
         reward_fn: events + weights -> per-agent reward terms and total (default
             ``ShapedReward()``); the same rewards on every backend.
+        action_encoding: "index" (default) or "one_hot": the action spec and what ``step``
+            reads; an action of the other encoding raises a ValueError naming the spec.
     """
 
     def __init__(self, cfg: EnvConfig | None = None, *, batch_size: Sequence[int] = (),
                  device: torch.device | str = "cpu", seed: int | None = None,
                  generator: InstanceGenerator | None = None,
                  network_builder: NetworkBuilder | None = None, backend: str = "auto",
-                 reward_fn: RewardFunction | None = None) -> None:
+                 reward_fn: RewardFunction | None = None,
+                 action_encoding: str = "index") -> None:
         cfg = EnvConfig() if cfg is None else cfg
+        if action_encoding not in ACTION_ENCODINGS:
+            raise ValueError(f"action_encoding must be one of {ACTION_ENCODINGS}, got "
+                             f"{action_encoding!r}")
+        self.action_encoding = action_encoding
         super().__init__(device=device, batch_size=torch.Size(batch_size))
         self.step_backend: StepBackend = make_backend(backend, self.device)
         self.reward_fn: RewardFunction = ShapedReward() if reward_fn is None else reward_fn
@@ -114,7 +129,7 @@ class PanamaEnv(EnvBase):
         self._partial_rows: torch.Tensor | None = None
         self._observer: Observer | None = None
         self._stage_pending = False
-        self._seed = cfg.seed if seed is None else int(seed)
+        self._seed = resolve_seed(cfg.seed if seed is None else seed)
         self._rng = np.random.default_rng(self._seed)
         FIELD_STORE.max_bytes = max(FIELD_STORE.max_bytes, cfg.field_cache_mb * 2**20)
         self._weights = RewardWeights.from_config(cfg.reward, cfg.network)
@@ -131,6 +146,12 @@ class PanamaEnv(EnvBase):
     def backend(self) -> str:
         """The name of the step backend ("torch" or "compiled")."""
         return self.step_backend.name
+
+    @property
+    def seed(self) -> int:
+        """The seed of the current pool and episode stream (drawn from entropy when neither
+        the config nor the caller gave one): pass it back to replay this env exactly."""
+        return self._seed
 
     @property
     def max_steps(self) -> int:
@@ -191,7 +212,10 @@ class PanamaEnv(EnvBase):
             {keys.AGENTS: Composite(agents, shape=lead, device=dev),
              keys.EPISODE: episode_spec(bs, net, dev)},
             shape=bs, device=dev)
-        action = Categorical(5, shape=lead, dtype=torch.int64, device=dev)
+        action: Categorical | OneHot = (
+            Categorical(NUM_ACTIONS, shape=lead, dtype=torch.int64, device=dev)
+            if self.action_encoding == "index"
+            else OneHot(NUM_ACTIONS, shape=(*lead, NUM_ACTIONS), device=dev))
         self.action_spec = Composite(
             {keys.AGENTS: Composite({_ACTION: action}, shape=lead, device=dev)},
             shape=bs, device=dev)
@@ -212,7 +236,9 @@ class PanamaEnv(EnvBase):
         self.step_backend.allocate(b)
 
     def _set_seed(self, seed: int | None) -> None:
-        seed = self.cfg.seed if seed is None else int(seed)
+        """``seed`` None: the config's seed, or fresh entropy when it has none."""
+        seed = resolve_seed(self.cfg.seed if seed is None else seed)
+        self._seed = seed
         self._rng = np.random.default_rng(seed)
         if seed != self._pool_seed:
             self._load_pool(seed)
@@ -246,6 +272,9 @@ class PanamaEnv(EnvBase):
 
     # --------------------------------------------------------------------------------- reset
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        seed = kwargs.pop("seed", None)  # reset(seed=s), as in Gymnasium: = set_seed(s); reset()
+        if seed is not None:
+            self._set_seed(seed)
         if self._stage_pending:
             self._stage_pending = False
             self._load_pool(self._pool_seed)
@@ -309,10 +338,8 @@ class PanamaEnv(EnvBase):
 
     # ---------------------------------------------------------------------------------- step
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        s, b, n = self.state, self._nb, self.num_agents
-        action = tensordict.get(keys.ACTION).reshape(b, n)
-        if action.dtype != torch.int64:
-            action = action.to(torch.int64)
+        s = self.state
+        action = self._action_indices(tensordict.get(keys.ACTION))
         result = self.step_backend.step(s, action, self.reward_fn, self._weights)
         if result.link is not None:
             sinr_db, blackout = result.link[1], result.link[3]  # (B, N)
@@ -320,6 +347,36 @@ class PanamaEnv(EnvBase):
             s.sinr_min = torch.minimum(s.sinr_min, sinr_db.amin(-1))
             s.blackout_steps = s.blackout_steps + blackout.sum(-1)
         return self._output(step=result)
+
+    def _action_indices(self, action: torch.Tensor) -> torch.Tensor:
+        """(B, N) int64 indices from an action of the spec's encoding; a ValueError naming the
+        spec for any other shape (a one-hot action on the index spec, or the reverse)."""
+        b, n = self._nb, self.num_agents
+        one_hot = self.action_encoding == "one_hot"
+        # any layout of B*N indices is read (as before one-hot support); one-hot needs a last
+        # dim of 5
+        if action.numel() != b * n * (NUM_ACTIONS if one_hot else 1) or (
+                one_hot and action.shape[-1] != NUM_ACTIONS):
+            raise ValueError(self._action_shape_error(tuple(action.shape)))
+        if one_hot:
+            action = (action if action.is_floating_point() else action.to(torch.uint8)).argmax(-1)
+        action = action.reshape(b, n)
+        return action if action.dtype == torch.int64 else action.to(torch.int64)
+
+    def _action_shape_error(self, got: tuple[int, ...]) -> str:
+        lead = (*self.batch_size, self.num_agents)
+        if self.action_encoding == "index":
+            spec, expected = "Categorical(5) (int64 indices)", lead
+            hint = ("; one-hot actions (e.g. from a OneHotCategorical policy) need "
+                    "PanamaEnv(..., action_encoding='one_hot'), whose action spec is OneHot(5)"
+                    if got[-1:] == (NUM_ACTIONS,) else "")
+        else:
+            spec, expected = "OneHot(5)", (*lead, NUM_ACTIONS)
+            hint = ("; index actions need the default action_encoding='index'"
+                    if len(got) == len(lead) else "")
+        return (f"('agents', 'action') has shape {got}, but the action spec is {spec} of shape "
+                f"{expected} (batch_size {tuple(self.batch_size)}, {self.num_agents} agents)"
+                f"{hint}")
 
     def _step_proc_data(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         """Skip TorchRL's generic completion of missing done keys and reward reshapes: _output

@@ -58,7 +58,7 @@ def test_backends_identical_on_random_worlds(seed, batch, comm_factor):
     cfg = EnvConfig(num_agents=n, fov_radius=2, waypoints=3, comm_steps=2, max_steps=12,
                     comm_range_factor=comm_factor)
     acts = torch.as_tensor(rng.integers(0, 5, size=(30, batch, n)))
-    play_both(lambda b: PanamaEnv(cfg, batch_size=[batch], backend=b,
+    play_both(lambda b: PanamaEnv(cfg, batch_size=[batch], backend=b, seed=0,
                                   generator=FixedInstances(grid, starts, goals)),
               lambda t: acts[t], 30)
 
@@ -79,7 +79,7 @@ def test_backends_identical_with_the_network_on():
     cfg = EnvConfig(map="random-32-32-10", num_agents=8, max_steps=10, network=True,
                     map_pool_size=2)
     acts = torch.as_tensor(np.random.default_rng(0).integers(0, 5, size=(25, 2, 8)))
-    play_both(lambda b: PanamaEnv(cfg, batch_size=[2], backend=b), lambda t: acts[t], 25)
+    play_both(lambda b: PanamaEnv(cfg, batch_size=[2], backend=b, seed=0), lambda t: acts[t], 25)
 
 
 def test_backend_choice():
