@@ -23,6 +23,9 @@ RESET = "_reset"  # TorchRL: (*B, 1) bool mask of the envs a partial reset resta
 OBSERVATION = (AGENTS, "observation")
 SPATIAL = (*OBSERVATION, "spatial")  # float32 (*B, N, C, V, V), see ObservationShape
 VECTOR = (*OBSERVATION, "vector")  # float32 (*B, N, 3 + 2k)
+# Written by the layout transforms (panama.env.layouts), in place of SPATIAL (and VECTOR)
+FLAT = (*OBSERVATION, "flat")  # float32 (*B, N, C*V*V + 3 + 2k): SPATIAL flattened, then VECTOR
+SPATIAL_HWC = (*OBSERVATION, "spatial_hwc")  # float32 (*B, N, V, V, C): SPATIAL channels-last
 
 # Action, reward, done
 ACTION = (AGENTS, "action")  # int64 (*B, N), 0 stay 1 up 2 down 3 left 4 right

@@ -1,15 +1,17 @@
 """Gymnasium adapter: one episode, dict observations, MultiDiscrete actions.
 
-Importing this module registers ``"panama/Panama-v0"``::
+Importing this module registers ``"panama/Panama-v0"``; Gymnasium's ``"module:id"`` form imports
+it for you, so no prior import is needed::
 
     import gymnasium as gym
-    import panama.env.gym  # noqa: F401  (registers the id)
-    env = gym.make("panama/Panama-v0", cfg=EnvConfig(num_agents=4))
+    env = gym.make("panama.env.gym:panama/Panama-v0", cfg=EnvConfig(num_agents=4))
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
 The scalar reward is the sum over agents; per-agent rewards, reward terms, the agents' info and
-episode metrics are numpy arrays in ``info``.
+episode metrics are numpy arrays in ``info``. Seeding follows Gymnasium: ``reset(seed=s)``
+replays exactly, ``reset()`` continues the stream, and an env made without a seed (in the config
+or at reset) starts from fresh entropy, so the sub-envs of ``gym.make_vec`` differ.
 """
 
 from __future__ import annotations
@@ -65,9 +67,7 @@ class PanamaGymEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
         super().reset(seed=seed)
-        if seed is not None:
-            self.env.set_seed(seed)
-        self._td = self.env.reset()
+        self._td = self.env.reset() if seed is None else self.env.reset(seed=seed)
         info = {"episode": _numpy(self._td[keys.EPISODE]), "agents": _numpy(self._td[keys.INFO])}
         return self._obs(self._td), info
 
@@ -97,7 +97,8 @@ class PanamaGymEnv(gymnasium.Env):
 
 
 def register() -> None:
-    """Register ``ENV_ID`` with Gymnasium (idempotent)."""
+    """Register ``ENV_ID`` with Gymnasium (idempotent); also the ``gymnasium.envs`` entry point
+    declared in pyproject.toml."""
     if ENV_ID not in gymnasium.registry:
         gymnasium.register(id=ENV_ID, entry_point="panama.env.gym:PanamaGymEnv")
 

@@ -33,7 +33,7 @@ from panama.wireless.network import GridNetworkBuilder, WirelessNetwork, build_n
 from panama.wireless.pathloss import SCENARIOS, los_probability, pathloss_db
 from panama.wireless.raycast import los_and_runs
 from panama.wireless.shadowing import gaussian_fields, implied_covariance
-from panama.wireless.twin import NetworkTwin, get_twin
+from panama.wireless.twin import NetworkTwin, ValidityWarning, get_twin
 
 __all__ = [
     "FAMILY_LAYOUTS",
@@ -51,6 +51,7 @@ __all__ = [
     "PathlossConfig",
     "ShadowingConfig",
     "SinrNormConfig",
+    "ValidityWarning",
     "WirelessConfig",
     "WirelessNetwork",
     "antenna_gain_dbi",

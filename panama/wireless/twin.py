@@ -48,17 +48,34 @@ def _as_blocked(grid: object) -> tuple[np.ndarray, str, str | None]:
     return arr, "grid", None
 
 
+class ValidityWarning(UserWarning):
+    """A D-Net parameter lies outside the stated validity of its path-loss model (kept as
+    configured). Silence it with ``warnings.filterwarnings("ignore",
+    category=panama.wireless.ValidityWarning)`` or ``-W ignore::panama.wireless.ValidityWarning``.
+    """
+
+
+# the BS height of WirelessConfig(): the PANAMA design's macro mast, outside UMi's stated 10 m
+_DEFAULT_H_BS_M = WirelessConfig.__dataclass_fields__["h_bs_m"].default
+
+
 def warn_validity(cfg: WirelessConfig) -> None:
-    """Warn once per (scenario, hBS) when the BS height is outside the scenario's validity."""
+    """Warn once per process and (scenario, hBS) when the BS height is outside the scenario's
+    validity: every twin built after the first stays quiet."""
     name = cfg.pathloss.scenario
     lo, hi = SCENARIOS[name].h_bs_range_m
     key = (name, cfg.h_bs_m)
     if (cfg.h_bs_m < lo or cfg.h_bs_m > hi) and key not in _WARNED:
         _WARNED.add(key)
+        why = (f"{cfg.h_bs_m:g} m is the default, the PANAMA design's macro mast, kept for "
+               f"fidelity to the design" if cfg.h_bs_m == _DEFAULT_H_BS_M else
+               "the configured height is kept, not clamped")
         warnings.warn(
-            f"path-loss scenario {name!r} is defined for hBS in [{lo:g}, {hi:g}] m; "
-            f"hBS = {cfg.h_bs_m:g} m is outside its validity (kept as configured, docs/wireless.md)",
-            UserWarning,
+            f"path-loss scenario {name!r} is stated for hBS in [{lo:g}, {hi:g}] m; hBS = "
+            f"{cfg.h_bs_m:g} m is outside its validity, so its path loss is extrapolated ({why}; "
+            f"docs/wireless.md). Warned once per process; silence it with "
+            f"-W ignore::panama.wireless.ValidityWarning",
+            ValidityWarning,
             stacklevel=3,
         )
 

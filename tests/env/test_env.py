@@ -246,6 +246,20 @@ def test_real_dnet_network_on():
     assert td["next", "agents", "info", "sinr_db"].shape == (2, 3, 3)
 
 
+def test_network_builds_warn_about_validity_once_per_process():
+    import warnings
+
+    from panama.wireless import ValidityWarning, twin
+
+    twin._WARNED.clear()
+    cfg = EnvConfig(map="random-16-16-10", num_agents=2, network=True, map_pool_size=2)
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        PanamaEnv(cfg, seed=0)
+        PanamaEnv(cfg, seed=1)
+    assert len([w for w in rec if w.category is ValidityWarning]) == 1
+
+
 def test_config_is_an_omegaconf_structured_config():
     omegaconf = pytest.importorskip("omegaconf")
     base = omegaconf.OmegaConf.structured(EnvConfig)

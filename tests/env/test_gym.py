@@ -7,7 +7,7 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-import panama.env.gym  # noqa: E402,F401  (registers the id)
+import panama.env.gym  # noqa: E402  (registers the id)
 from panama.env import EnvConfig  # noqa: E402
 
 
@@ -37,3 +37,36 @@ def test_reset_seed_is_deterministic():
     a, _ = env.reset(seed=3)
     b, _ = env.reset(seed=3)
     assert np.array_equal(a["spatial"], b["spatial"]) and np.array_equal(a["vector"], b["vector"])
+
+
+def test_pyproject_declares_the_gymnasium_entry_point():
+    import importlib
+    import tomllib
+    from pathlib import Path
+
+    from gymnasium.envs.registration import namespace
+
+    project = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())["project"]
+    target = project["entry-points"]["gymnasium.envs"]["panama"]
+    module, _, attr = target.partition(":")
+    register = getattr(importlib.import_module(module), attr)
+    # run it the way Gymnasium's plugin loader did (inside the entry point's namespace)
+    gym.registry.pop(panama.env.gym.ENV_ID)
+    with namespace("panama"):
+        register()
+    register()  # idempotent
+    assert gym.spec("panama/Panama-v0").entry_point == "panama.env.gym:PanamaGymEnv"
+
+
+def test_module_id_form_needs_no_prior_import(monkeypatch):
+    import sys
+
+    # forget the module and its registration, as in a fresh process (restored afterwards)
+    original = panama.env.gym
+    monkeypatch.setattr(panama.env, "gym", original)  # the import below rebinds it
+    monkeypatch.delitem(sys.modules, "panama.env.gym")
+    monkeypatch.delitem(gym.registry, original.ENV_ID)
+    env = gym.make("panama.env.gym:panama/Panama-v0", num_agents=2, map_pool_size=1)
+    obs, _ = env.reset(seed=0)
+    assert obs["vector"].shape == (2, 13)
+    assert sys.modules["panama.env.gym"] is not original  # Gymnasium imported it anew

@@ -132,6 +132,35 @@ def test_validity_warning_once(small_grid, small_cfg) -> None:
     assert not [w for w in rec if "outside its validity" in str(w.message)]
 
 
+def test_validity_warning_says_why_and_can_be_silenced(small_grid, small_cfg) -> None:
+    from panama.wireless import ValidityWarning
+
+    assert issubclass(ValidityWarning, UserWarning)
+    twin_mod._WARNED.clear()
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        NetworkTwin(small_grid, small_cfg, seed=0)
+        NetworkTwin(small_grid, small_cfg, seed=3)  # another build: no second warning
+    [w] = [w for w in rec if w.category is ValidityWarning]
+    msg = str(w.message)
+    assert "[10, 10] m" in msg and "extrapolated" in msg
+    assert "the PANAMA design's macro mast" in msg  # why the default is 35 m
+    assert "once per process" in msg and "-W ignore::panama.wireless.ValidityWarning" in msg
+    # a user's own height outside the range says it is kept as configured
+    twin_mod._WARNED.clear()
+    own = WirelessConfig(deployment=small_cfg.deployment, h_bs_m=20.0)
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        NetworkTwin(small_grid, own, seed=0)
+    assert "kept, not clamped" in str(rec[0].message)
+    # under -W error the category filter keeps a build alive
+    twin_mod._WARNED.clear()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", category=ValidityWarning)
+        NetworkTwin(small_grid, small_cfg, seed=0)
+
+
 def test_every_scenario_runs(small_grid, small_cfg) -> None:
     for name in (
         "36873_uma",
