@@ -1,6 +1,6 @@
 """The import graph of ``panama/``: no cycle (lazy imports included), and every package imports
 only the layers below it (maps -> planning -> wireless -> mapf -> env -> models -> training ->
-evaluation; ``mapf``, the classical planners, sits below training, whose demonstrations use it).
+evaluation -> integrations; ``mapf``, the classical planners, sits below training, whose demonstrations use it).
 
 The graph is read from the source with ``ast``, so it also sees imports inside functions and under
 ``TYPE_CHECKING``: a cycle held together by a lazy import still fails here.
@@ -22,6 +22,7 @@ LAYERS = (
     "models",
     "training",
     "evaluation",
+    "integrations",
 )
 
 

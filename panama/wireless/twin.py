@@ -51,7 +51,9 @@ def _as_blocked(grid: object) -> tuple[np.ndarray, str, str | None]:
 class ValidityWarning(UserWarning):
     """A D-Net parameter lies outside the stated validity of its path-loss model (kept as
     configured). Silence it with ``warnings.filterwarnings("ignore",
-    category=panama.wireless.ValidityWarning)`` or ``-W ignore::panama.wireless.ValidityWarning``.
+    category=panama.wireless.ValidityWarning)``, or on the command line with
+    ``python -W "ignore:path-loss scenario"`` (``-W`` cannot name a category outside the
+    standard library: it is parsed before site-packages are importable).
     """
 
 
@@ -74,7 +76,8 @@ def warn_validity(cfg: WirelessConfig) -> None:
             f"path-loss scenario {name!r} is stated for hBS in [{lo:g}, {hi:g}] m; hBS = "
             f"{cfg.h_bs_m:g} m is outside its validity, so its path loss is extrapolated ({why}; "
             f"docs/wireless.md). Warned once per process; silence it with "
-            f"-W ignore::panama.wireless.ValidityWarning",
+            f"warnings.filterwarnings('ignore', category=panama.wireless.ValidityWarning) or "
+            f"python -W 'ignore:path-loss scenario'",
             ValidityWarning,
             stacklevel=3,
         )

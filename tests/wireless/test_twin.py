@@ -145,7 +145,8 @@ def test_validity_warning_says_why_and_can_be_silenced(small_grid, small_cfg) ->
     msg = str(w.message)
     assert "[10, 10] m" in msg and "extrapolated" in msg
     assert "the PANAMA design's macro mast" in msg  # why the default is 35 m
-    assert "once per process" in msg and "-W ignore::panama.wireless.ValidityWarning" in msg
+    assert "once per process" in msg and "category=panama.wireless.ValidityWarning" in msg
+    assert msg.startswith("path-loss scenario")  # what python -W "ignore:path-loss scenario" matches
     # a user's own height outside the range says it is kept as configured
     twin_mod._WARNED.clear()
     own = WirelessConfig(deployment=small_cfg.deployment, h_bs_m=20.0)
