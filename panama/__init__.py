@@ -1,7 +1,7 @@
 """panama: network-aware multi-agent reinforcement learning for multi-agent path finding.
 
 The package is layered so dependencies point one way:
-maps -> planning -> wireless -> env -> models -> training -> evaluation.
+maps -> planning -> wireless -> env -> models -> training -> evaluation -> integrations.
 The classical MAPF planners and the solution checker (``mapf``) need only maps and planning;
 training (demonstrations) and evaluation (baselines) use them.
 Importing ``panama`` itself stays cheap; import the sub-package you need.

@@ -1,8 +1,10 @@
 """The PANAMA environment: batched MAPF with priorities, intentions and an optional network.
 
 ``from panama.env import PanamaEnv, EnvConfig, make_env``; the Gymnasium adapter lives in
-``panama.env.gym`` (imports gymnasium, registers "panama/Panama-v0"). The TensorDict keys are in
-``panama.keys`` (``panama.env.keys`` re-exports them).
+``panama.env.gym`` (imports gymnasium, registers "panama/Panama-v0"), the PettingZoo one in
+``panama.env.pettingzoo`` (the ``pettingzoo`` extra), layout transforms for stock models in
+``panama.env.layouts``. The TensorDict keys are in ``panama.keys`` (``panama.env.keys``
+re-exports them).
 """
 
 from panama.env import keys
