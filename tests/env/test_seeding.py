@@ -46,7 +46,9 @@ def test_unseeded_copies_differ_and_report_their_seed():
     assert a.seed != b.seed
     assert not torch.equal(_trajectory(a), _trajectory(b))
     # the drawn seed replays the env exactly
-    assert torch.equal(_trajectory(PanamaEnv(CFG, seed=a.seed)), _trajectory(PanamaEnv(CFG, seed=a.seed)))
+    replay = PanamaEnv(CFG, seed=a.seed)
+    assert replay.seed == a.seed
+    assert torch.equal(_trajectory(replay), _trajectory(PanamaEnv(CFG, seed=a.seed)))
 
 
 def test_set_seed_and_reset_seed_reproduce_exactly():
@@ -106,8 +108,9 @@ def test_gymnasium_vector_envs_get_distinct_streams():
     gym = pytest.importorskip("gymnasium")
     import panama.env.gym  # noqa: F401  (registers the id)
 
-    def obs(vec_obs):
-        return np.concatenate([vec_obs["spatial"].reshape(2, -1), vec_obs["vector"].reshape(2, -1)], 1)
+    def obs(vec_obs):  # (2, everything) one row per sub-env
+        return np.concatenate([vec_obs["spatial"].reshape(2, -1),
+                               vec_obs["vector"].reshape(2, -1)], 1)
 
     vec = gym.make_vec("panama/Panama-v0", num_envs=2, vectorization_mode="sync", cfg=CFG)
     first, _ = vec.reset()  # seed=None: fresh entropy per sub-env
