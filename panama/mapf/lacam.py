@@ -1,247 +1,124 @@
-"""LaCAM* (Okumura, AAAI 2023 / IJCAI 2023): lazy constraint addition search over configurations.
+"""LaCAM* (Okumura, AAAI 2023 / IJCAI 2023 / AAMAS 2024) as lacam3 runs it: search, then refine.
 
-The high level is a depth-first search over joint configurations (an open *stack* and an explored
-map keyed by configuration); each high-level node owns a breadth-first queue of low-level
-constraint nodes ("agent i goes to v", added one agent at a time in the node's priority order).
-Popping a low-level node asks PIBT (:func:`panama.mapf.pibt_kernels.set_new_config`) for a successor
-that respects its constraints, so each configuration is expanded lazily, one successor at a time.
-LaCAM* keeps searching after the first solution: a re-discovered configuration adds an edge and a
-Dijkstra-style pass rewrites parent pointers and g-values, nodes with f >= the incumbent are
-pruned, and the search proves optimality when the stack empties. Follows lacam3's ``planner.cpp``
-without its multi-threaded PIBT, SUO scatter and LNS refiner.
+Until the first solution only the search runs (:class:`panama.mapf.lacam_search.LaCAMSearch`:
+lazy constraint addition over joint configurations with PIBT as the successor generator). After
+it, as in lacam3, an LNS refiner (:class:`panama.mapf.refine.Refiner`: prioritized replanning of
+small groups of agents) improves the incumbent while the search goes on; lacam3 runs its
+refiners on their own threads, here the two take turns on one (:class:`RefineConfig` sets the
+shares). A refined plan that beats the incumbent is inserted into the search graph, where
+rewrites can splice it with explored configurations; a search incumbent that beats the refiner
+restarts it. Both always hold a valid plan, so a valid plan exists at any moment after the first
+solution and the returned one is the best seen. An empty search stack still proves optimality.
+
+Not ported from lacam3: its multi-threaded multiple PIBT runs (the best of 10 successors), the
+SUO scatter guide paths and the recursive LaCAM refiner.
 """
 
 from __future__ import annotations
 
-import random
 import time
-from collections import deque
+from collections.abc import Sequence
 from typing import Any
 
-import numba
 import numpy as np
 
-from panama.mapf.pibt import Problem, Workspace, prepare
-from panama.mapf.pibt_kernels import set_new_config
+from panama.mapf.lacam_search import OBJECTIVE_ALIASES, OBJECTIVES, HNode, LaCAMSearch
+from panama.mapf.pibt import Problem, prepare
+from panama.mapf.refine import RefineConfig, Refiner
 from panama.mapf.types import PlanResult
 from panama.maps.grid import GridMap
 
-# sum_of_loss (lacam3's SoC objective): per step, count the agents not resting on their goal
-# (an agent that waits on its goal and leaves later is not charged for the wait, unlike SoC).
-OBJECTIVES = ("sum_of_loss", "makespan")
-_ALIASES = {"soc": "sum_of_loss"}
-_ROOT_LNODE: tuple[Any, int, int, int] = (None, -1, -1, 0)  # (parent, agent, vertex, depth)
 
-
-@numba.njit(cache=True)
-def _node_stats(q_from, q_to, goal, dist, parent_prio, makespan):
-    """Edge cost q_from -> q_to, h(q_to), PIBT priorities and the agent order of the new node."""
-    n = q_to.shape[0]
-    cost = 0
-    h = 0
-    prio = np.empty(n)
-    for i in range(n):
-        d = dist[i, q_to[i]]
-        h = max(h, d) if makespan else h + d
-        if q_from[i] != goal[i] or q_to[i] != goal[i]:
-            cost += 1
-        prio[i] = parent_prio[i] + 1.0 if d != 0 else parent_prio[i] - np.floor(parent_prio[i])
-    if makespan:
-        cost = 1
-    return cost, h, prio, np.argsort(-prio, kind="mergesort").astype(np.int32)
-
-
-@numba.njit(cache=True)
-def _edge_cost(c1, c2, goal, makespan):
-    if makespan:
-        return 1
-    cost = 0
-    for i in range(c1.shape[0]):
-        if c1[i] != goal[i] or c2[i] != goal[i]:
-            cost += 1
-    return cost
-
-
-class HNode:
-    """A high-level node: one configuration with its lazily grown constraint tree."""
-
-    __slots__ = ("config", "f", "g", "h", "head", "neighbors", "order", "parent", "prio", "tree")
-
-    def __init__(
-        self,
-        config: np.ndarray,
-        parent: HNode | None,
-        g: int,
-        h: int,
-        prio: np.ndarray,
-        order: np.ndarray,
-    ) -> None:
-        self.config = config  # (N,) int32
-        self.parent = parent
-        self.g, self.h, self.f = g, h, g + h
-        self.prio = prio  # (N,) float64
-        self.order = order  # (N,) int32 agents by decreasing priority
-        self.neighbors: list[tuple[HNode, int]] = []  # (node, edge cost), both directions
-        self.tree: list[Any] | None = None  # low-level queue; None = root not yet popped
-        self.head = 0
-
-    def next_lowlevel(self, rng: random.Random, nbr: list[list[int]]) -> Any:
-        """Pop the next constraint node (breadth-first) and enqueue its children; None if done."""
-        if self.tree is None:
-            self.tree, node = [], _ROOT_LNODE
-        elif self.head < len(self.tree):
-            node = self.tree[self.head]
-            self.tree[self.head] = None
-            self.head += 1
-            if self.head > 4096 and 2 * self.head > len(self.tree):
-                del self.tree[: self.head]
-                self.head = 0
-        else:
-            return None
-        depth = node[3]
-        if depth < len(self.config):
-            agent = int(self.order[depth])
-            v = int(self.config[agent])
-            cands = [*nbr[v], v]
-            rng.shuffle(cands)
-            self.tree.extend((node, agent, u, depth + 1) for u in cands)
-        return node
-
-
-class LaCAMSearch:
-    """One LaCAM* run; ``search`` returns when the stack empties or the deadline passes."""
-
-    def __init__(
-        self,
-        problem: Problem,
-        *,
-        seed: int,
-        objective: str,
-        anytime: bool,
-        swap: bool,
-        restart_prob: float,
-        random_insert_prob: float,
-    ) -> None:
-        objective = _ALIASES.get(objective, objective)
-        if objective not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
-        self.p = problem
-        self.makespan_obj = objective == "makespan"
-        self.anytime, self.swap = anytime, swap
-        self.restart_prob, self.random_insert_prob = restart_prob, random_insert_prob
-        self.rng = random.Random(seed)
-        self.ws = Workspace(problem.nbr.shape[0], problem.num_agents, seed)
-        self.nbr = [row[:d].tolist() for row, d in zip(problem.nbr, problem.deg, strict=True)]
-        self.explored: dict[bytes, HNode] = {}
-        self.open: list[HNode] = []  # the DFS stack, top = end
-        self.goal_node: HNode | None = None
-        self.iterations = 0
-        self.hit_node_limit = False
-        self.first_solution_at: float | None = None
-        self.first_cost: int | None = None
-        self.first_configs: np.ndarray | None = None  # (T+1, N) int32 first solution
-        self.root = self._new_node(problem.start.copy(), None)
-
-    def _new_node(self, config: np.ndarray, parent: HNode | None) -> HNode:
-        p = self.p
-        key = config.tobytes()
-        config = np.frombuffer(key, dtype=np.int32)  # share memory with the explored-map key
-        if parent is None:
-            prio = p.dist[np.arange(len(config)), config] / (p.nbr.shape[0] + 2.0)
-            cost, h, _, _ = _node_stats(config, config, p.goal, p.dist, prio, self.makespan_obj)
-            order = np.argsort(-prio, kind="stable").astype(np.int32)
-            node = HNode(config, None, 0, int(h), prio, order)
-        else:
-            cost, h, prio, order = _node_stats(
-                parent.config, config, p.goal, p.dist, parent.prio, self.makespan_obj
-            )
-            node = HNode(config, parent, parent.g + int(cost), int(h), prio, order)
-            node.neighbors.append((parent, int(cost)))
-            parent.neighbors.append((node, int(cost)))
-        self.explored[key] = node
-        return node
-
-    def _rewrite(self, h_from: HNode, h_to: HNode) -> None:
-        """Connect h_from - h_to and propagate shorter g-values (Dijkstra on the explored graph)."""
-        if all(n is not h_to for n, _ in h_from.neighbors):
-            cost = int(_edge_cost(h_from.config, h_to.config, self.p.goal, self.makespan_obj))
-            h_from.neighbors.append((h_to, cost))
-            h_to.neighbors.append((h_from, cost))
-        queue = deque([h_from])
-        while queue:
-            n_from = queue.popleft()
-            for n_to, cost in n_from.neighbors:
-                g = n_from.g + cost
-                if g < n_to.g:
-                    n_to.g, n_to.f, n_to.parent = g, g + n_to.h, n_from
-                    queue.append(n_to)
-                    if self.goal_node is not None and n_to.f < self.goal_node.f:
-                        self.open.append(n_to)
-
-    def search(self, deadline: float, t_start: float, max_nodes: int | None) -> bool:
-        """Run until deadline; True if the search space was exhausted (optimal or infeasible)."""
-        rng, open_ = self.rng, self.open
-        g, ws = self.p.kernel_args, self.ws.arrays  # kernel arguments, built once
-        open_.append(self.root)
-        n = self.p.num_agents
-        while open_:
-            if time.perf_counter() > deadline:
-                return False
-            if max_nodes is not None and len(self.explored) >= max_nodes:
-                self.hit_node_limit = True
-                return False
-            self.iterations += 1
-            node = open_[-1]
-            goal_node = self.goal_node
-            if goal_node is not None and rng.random() < self.random_insert_prob:
-                k = rng.randrange(len(open_))
-                open_[k], open_[-1] = open_[-1], open_[k]
-                node = open_[-1]
-            if goal_node is not None and node.f >= goal_node.f:
-                open_.pop()
-                continue
-            if goal_node is None and node.h == 0:
-                self.goal_node = node
-                self.first_solution_at = time.perf_counter() - t_start
-                self.first_cost = node.g
-                self.first_configs = self.solution()
-                if not self.anytime:
-                    return False
-                continue
-            low = node.next_lowlevel(rng, self.nbr)
-            if low is None:
-                open_.pop()
-                continue
-            q_to = np.full(n, -1, dtype=np.int32)
-            while low[1] != -1:
-                q_to[low[1]] = low[2]
-                low = low[0]
-            if not set_new_config(node.config, q_to, node.order, g, ws, self.swap):
-                continue
-            known = self.explored.get(q_to.tobytes())
-            if known is not None:
-                self._rewrite(node, known)
-                open_.append(known if rng.random() >= self.restart_prob else self.root)
-            else:
-                open_.append(self._new_node(q_to, node))
-        return True
-
-    def solution(self) -> np.ndarray | None:
-        """(T+1, N) int32 configurations of the incumbent, or None."""
-        node, configs = self.goal_node, []
-        while node is not None:
-            configs.append(node.config)
-            node = node.parent
-        return np.stack(configs[::-1]) if configs else None
-
-
-def _first_solution_stats(configs: np.ndarray | None, goal: np.ndarray) -> dict[str, int | None]:
-    """Makespan and SoC (last arrival per agent) of the first solution, for anytime reports."""
+def _plan_stats(configs: np.ndarray | None, goal: np.ndarray) -> dict[str, int | None]:
+    """Makespan, SoC (last arrival per agent) and sum of loss of a (T+1, N) plan."""
     if configs is None:
-        return {"first_makespan": None, "first_soc": None}
+        return {"makespan": None, "soc": None, "sum_of_loss": None}
     off = configs != goal[None]  # (T+1, N) bool
     arrival = np.where(off.any(axis=0), len(configs) - np.argmax(off[::-1], axis=0), 0)
-    return {"first_makespan": len(configs) - 1, "first_soc": int(arrival.sum())}
+    loss = int((off[:-1] | off[1:]).sum())
+    return {"makespan": len(configs) - 1, "soc": int(arrival.sum()), "sum_of_loss": loss}
+
+
+class _Anytime:
+    """The best plan of the search and the refiner, and the checkpoints recorded on the way."""
+
+    def __init__(
+        self, search: LaCAMSearch, problem: Problem, t0: float, checkpoints_s: Sequence[float]
+    ) -> None:
+        self.search, self.goal, self.t0 = search, problem.goal, t0
+        self.refiner: Refiner | None = None
+        self.pending = sorted(float(c) for c in checkpoints_s)
+        self.records: list[dict[str, Any]] = []
+
+    def best(self) -> tuple[np.ndarray | None, int | None]:
+        """(T+1, N) configurations and objective cost of the best plan (None, None if none)."""
+        search, refiner = self.search, self.refiner
+        configs = search.solution()
+        if configs is None or search.goal_node is None:
+            return None, None
+        cost = search.goal_node.g
+        if refiner is not None:
+            search_loss = int(_plan_stats(configs, self.goal)["sum_of_loss"] or 0)
+            if (refiner.cost, refiner.loss) < (cost, search_loss):
+                return refiner.configs(), refiner.cost
+        return configs, cost
+
+    def tick(self, final: bool = False) -> None:
+        """Record every checkpoint that has passed (all remaining ones if ``final``)."""
+        now = time.perf_counter() - self.t0
+        while self.pending and (final or self.pending[0] <= now):
+            t_s = self.pending.pop(0)
+            found = self.search.first_solution_at
+            configs = self.best()[0] if found is not None and found <= t_s else None
+            stats = _plan_stats(configs, self.goal)
+            self.records.append({"t_s": t_s, **stats, "configs": configs})
+
+    def pause(self, deadline: float, slice_s: float) -> float:
+        """End of the next slice: ``slice_s`` from now, cut at the deadline or a checkpoint."""
+        return min(deadline, time.perf_counter() + slice_s, *(self.t0 + c for c in self.pending))
+
+    def search_only(self, deadline: float, max_nodes: int | None) -> bool:
+        """The anytime phase without refiner, paused at each checkpoint; True if exhausted."""
+        while time.perf_counter() < deadline:
+            if self.search.search(self.pause(deadline, float("inf")), self.t0, max_nodes):
+                return True
+            self.tick()
+            if self.search.hit_node_limit:
+                break
+        return False
+
+    def refine_and_search(
+        self, config: RefineConfig, deadline: float, max_nodes: int | None, seed: int
+    ) -> bool:
+        """The anytime phase until ``deadline``; True if the search exhausted its space."""
+        search = self.search
+        assert search.goal_node is not None
+        refiner = self.refiner = Refiner(
+            search.p,
+            search.solution(),
+            seed=seed,
+            makespan_objective=search.makespan_obj,
+            config=config,
+        )
+        refine_s = config.slice_s * (1 - config.search_share)
+        search_s = config.slice_s * config.search_share
+        turn, every = 0, 1  # the refiner runs every ``every``-th turn: doubled while it stalls
+        while time.perf_counter() < deadline:
+            turn += 1
+            if turn % every == 0:
+                refiner.run(self.pause(deadline, refine_s))
+                every = min(2 * every, 16) if refiner.stalled and search_s > 0 else 1
+            if refiner.cost < search.goal_node.g:
+                search.insert_plan(refiner.configs())
+            if search_s > 0:
+                if search.search(self.pause(deadline, search_s), self.t0, max_nodes):
+                    return True
+                if search.hit_node_limit:
+                    search_s = 0.0  # the memory guard stops the search, not the refiner
+            if search.goal_node.g < refiner.cost:
+                refiner.load(search.solution())
+            self.tick()
+        return False
 
 
 _WARM = False
@@ -253,19 +130,21 @@ def warmup() -> None:
     if _WARM:
         return
     _WARM = True
+    kw: dict[str, Any] = {"seed": 0, "swap": True, "restart_prob": 0.1, "random_insert_prob": 0.01}
     blocked = np.zeros((2, 3), dtype=bool)
     problem = prepare(blocked, np.array([[0, 0], [0, 2]]), np.array([[0, 2], [0, 0]]))
     for objective in OBJECTIVES:
-        search = LaCAMSearch(
-            problem,
-            seed=0,
-            objective=objective,
-            anytime=True,
-            swap=True,
-            restart_prob=0.1,
-            random_insert_prob=0.01,
-        )
+        search = LaCAMSearch(problem, objective=objective, anytime=True, **kw)
         search.search(time.perf_counter() + 60.0, time.perf_counter(), 10_000)
+    starts, goals = np.array([[0, 0], [1, 1], [2, 2]]), np.array([[2, 2], [0, 0], [1, 2]])
+    problem = prepare(np.zeros((3, 3), dtype=bool), starts, goals)
+    search = LaCAMSearch(problem, objective="sum_of_loss", anytime=False, **kw)
+    search.search(time.perf_counter() + 60.0, time.perf_counter(), 10_000)
+    refiner = Refiner(problem, search.solution(), config=RefineConfig(neighbourhood_size=2))
+    for _ in range(8):
+        refiner.step()
+    refiner.replan_agent(0)
+    search.insert_plan(refiner.configs())
 
 
 def plan_lacam(
@@ -284,25 +163,35 @@ def plan_lacam(
     restart_prob: float = 0.1,
     random_insert_prob: float = 0.01,
     max_nodes: int | None = None,
+    refine: bool | RefineConfig = True,
+    checkpoints_s: Sequence[float] = (),
 ) -> PlanResult:
-    """LaCAM*: first solution fast, then refine it until ``time_limit_s`` or proven optimal.
+    """LaCAM*: first solution fast, then improve it until ``time_limit_s`` or proven optimal.
 
     Args:
         objective: "sum_of_loss" (lacam3's default; alias "soc") or "makespan".
         anytime: False stops at the first solution (plain LaCAM).
         swap: use PIBT's swap technique in the configuration generator (lacam3 default).
-        network_aware: PIBT breaks distance ties towards higher ``sinr`` cells (lacam_net).
+        network_aware: PIBT breaks distance ties towards higher ``sinr`` cells (lacam_net);
+            the refiner's A* prefers them among equally good expansions.
         restart_prob: chance to push the root instead of a re-discovered node (lacam3: 0.1).
         random_insert_prob: after the first solution, chance to resume a random open node.
         max_nodes: cap on explored configurations (memory guard); None = unlimited.
-        max_steps: if given, a best plan longer than this is reported as not solved.
+        max_steps: if given, a best plan longer than that is reported as not solved.
+        refine: after the first solution, alternate the search with LNS refinement
+            (:class:`~panama.mapf.refine.RefineConfig`; True = its defaults, False = the search
+            alone). With the makespan objective the refiner lowers the sum of loss at a
+            makespan that never grows.
+        checkpoints_s: times (s after the call) at which to record the best plan so far, in
+            ``info["checkpoints"]``: dicts with ``t_s``, ``makespan``, ``soc``, ``sum_of_loss``
+            and ``configs`` ((T+1, N) int32 vertices, None before the first solution).
     """
     warmup()
     t0 = time.perf_counter()
     problem = prepare(grid, starts, goals, sinr if network_aware else None)
     info: dict[str, Any] = {
         "planner": "lacam_net" if network_aware else "lacam",
-        "objective": _ALIASES.get(objective, objective),
+        "objective": OBJECTIVE_ALIASES.get(objective, objective),
         "reachable": problem.reachable,
     }
     if not problem.reachable:
@@ -324,8 +213,19 @@ def plan_lacam(
         restart_prob=restart_prob,
         random_insert_prob=random_insert_prob,
     )
-    exhausted = search.search(t0 + time_limit_s, t0, max_nodes)
-    configs = search.solution()
+    config = RefineConfig() if refine is True else (refine or None)
+    deadline = t0 + time_limit_s
+    run = _Anytime(search, problem, t0, checkpoints_s)
+    exhausted = search.search(deadline, t0, max_nodes, pause_at_first=True)
+    run.tick()
+    if anytime and search.goal_node is not None and not exhausted:
+        if config is None:
+            exhausted = run.search_only(deadline, max_nodes)
+        else:
+            exhausted = run.refine_and_search(config, deadline, max_nodes, seed)
+            info.update(run.refiner.stats() if run.refiner is not None else {})
+    run.tick(final=True)
+    configs, cost = run.best()
     solved = configs is not None
     if configs is None:
         configs = problem.start[None]
@@ -334,15 +234,18 @@ def plan_lacam(
     elif max_steps is not None and len(configs) - 1 > max_steps:
         solved = False
         info["reason"] = f"makespan {len(configs) - 1} exceeds max_steps {max_steps}"
-    goal_node = search.goal_node
+    first = _plan_stats(search.first_configs, problem.goal)
     info.update(
         iterations=search.iterations,
         explored=len(search.explored),
-        optimal=bool(exhausted and goal_node is not None),
-        cost=None if goal_node is None else goal_node.g,
+        optimal=bool(exhausted and search.goal_node is not None),
+        cost=cost,
         first_cost=search.first_cost,
-        **_first_solution_stats(search.first_configs, problem.goal),
+        first_makespan=first["makespan"],
+        first_soc=first["soc"],
     )
+    if checkpoints_s:
+        info["checkpoints"] = run.records
     return PlanResult(
         problem.to_cells(configs),
         solved,
@@ -360,4 +263,12 @@ def plan_lacam_net(
     return plan_lacam(grid, starts, goals, network_aware=True, **kwargs)
 
 
-__all__ = ["OBJECTIVES", "HNode", "LaCAMSearch", "plan_lacam", "plan_lacam_net", "warmup"]
+__all__ = [
+    "OBJECTIVES",
+    "HNode",
+    "LaCAMSearch",
+    "RefineConfig",
+    "plan_lacam",
+    "plan_lacam_net",
+    "warmup",
+]
