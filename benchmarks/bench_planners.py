@@ -4,6 +4,8 @@ Usage:
     python benchmarks/bench_planners.py                      # all maps, N = 8..256, 10 s LaCAM*
     python benchmarks/bench_planners.py --time-limit 30 --ns 64 128 --maps warehouse-even-1
     python benchmarks/bench_planners.py --planners pibt pibt_swap pibt_net   # registry names
+    python benchmarks/bench_planners.py --reference          # LaCAM* at 1/5/30 s vs lacam3
+    python benchmarks/bench_planners.py --reference --checkpoints 1 5 --only random-1:128
 
 Prints a Markdown table (one row per instance and planner). SoC is the standard sum of costs
 (last arrival per agent), SoL LaCAM*'s objective (sum of loss); LB is the collision-free lower
@@ -11,6 +13,12 @@ bound of independent shortest paths; "first" columns are LaCAM*'s first solution
 best plan at the time limit. ``pibt_net`` sees D-Net's SINR map of the map (wireless seed 0,
 the evaluation's default). Each plan is re-checked by the independent checker. JIT compilation
 happens before any clock starts. Run single-threaded (the machine is shared).
+
+``--reference`` prints instead one row per instance of the reference set (:data:`REFERENCE`):
+LaCAM*'s first-solution time and cost, then the sum of costs / makespan of its best plan at each
+checkpoint of one run (1, 5 and 30 s by default, every plan re-checked), beside lacam3's
+published numbers for the same instance (the authors' C++ LaCAM*, 10 s, default settings, which
+runs PIBT and four refiners on parallel threads; here everything shares one thread).
 """
 
 from __future__ import annotations
@@ -20,6 +28,8 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from panama.evaluation.links import sinr_map
 from panama.mapf.checker import makespan, sum_of_costs, sum_of_loss, validate_solution
 from panama.mapf.independent import plan_independent
@@ -27,7 +37,7 @@ from panama.mapf.lacam import plan_lacam
 from panama.mapf.lacam import warmup as warm_lacam
 from panama.mapf.pibt import plan_pibt
 from panama.mapf.pibt import warmup as warm_pibt
-from panama.maps import load_map, load_scenario
+from panama.maps import GridMap, load_map, load_scenario
 
 MOVINGAI = Path(
     os.environ.get(
@@ -45,15 +55,22 @@ HEADER = (
     "| first makespan / SoC | total (s) |"
 )
 PLANNERS = ("pibt", "pibt_swap", "pibt_net", "lacam*")
+# (scenario, N) -> lacam3's published sum of costs and makespan (10 s, default settings).
+REFERENCE = {
+    ("random-1", 128): (3036, 53),
+    ("random-1", 256): (6433, 64),
+    ("warehouse-even-1", 128): (12518, 200),
+    ("warehouse-even-1", 256): (26242, 203),
+    ("warehouse-even-2", 256): (24936, 206),
+    ("warehouse-even-3", 256): (23864, 190),
+}
 ALIASES = {"pibt+swap": "pibt_swap"}  # the name in earlier tables
 
 
 def run_instance(
     label: str, n: int, time_limit: float, pibt_steps: int, planners: list[str]
 ) -> list[str]:
-    scen = load_scenario(MOVINGAI / "scen" / SCENARIOS[label]).first(n)
-    grid = load_map(MOVINGAI / "maps" / scen.map_name)
-    starts, goals = scen.starts, scen.goals
+    grid, starts, goals = load_instance(label, n)
     bound = plan_independent(grid, starts, goals).info
     lb = f"{bound['lower_bound_makespan']} / {bound['lower_bound_soc']}"
     sinr = sinr_map(grid, 0) if "pibt_net" in planners else None
@@ -92,6 +109,54 @@ def run_instance(
     return rows
 
 
+def load_instance(label: str, n: int) -> tuple[GridMap, np.ndarray, np.ndarray]:
+    scen = load_scenario(MOVINGAI / "scen" / SCENARIOS[label]).first(n)
+    return load_map(MOVINGAI / "maps" / scen.map_name), scen.starts, scen.goals
+
+
+def reference_row(label: str, n: int, checkpoints: list[float], seed: int) -> str:
+    """One LaCAM* run with checkpoints on a reference instance, as a Markdown row."""
+    grid, starts, goals = load_instance(label, n)
+    res = plan_lacam(
+        grid, starts, goals, seed=seed, time_limit_s=max(checkpoints), checkpoints_s=checkpoints
+    )
+    cells, soc = [], None
+    for record in res.info["checkpoints"]:
+        configs = record["configs"]
+        if configs is None:
+            cells.append("-")
+            continue
+        paths = np.stack([configs // grid.shape[1], configs % grid.shape[1]], axis=-1)
+        if not validate_solution(grid, starts, goals, paths).ok:
+            print(f"INVALID plan: {label} N={n} at {record['t_s']:g} s", file=sys.stderr)
+            cells.append("invalid")
+            continue
+        soc = sum_of_costs(paths, goals)
+        cells.append(f"{soc} / {makespan(paths, goals)}")
+    ref_soc, ref_ms = REFERENCE[(label, n)]
+    ratio = "-" if cells[-1] in ("-", "invalid") else f"{soc / ref_soc:.3f}"
+    first = f"{res.info['first_soc']} / {res.info['first_makespan']}"
+    t_first = "-" if res.first_solution_s is None else f"{res.first_solution_s:.3f}"
+    return (
+        f"| {label} | {n} | {t_first} | {first} | {' | '.join(cells)} "
+        f"| {ref_soc} / {ref_ms} | {ratio} |"
+    )
+
+
+def reference_table(checkpoints: list[float], only: list[str] | None, seed: int) -> None:
+    heads = " | ".join(f"SoC / makespan at {c:g} s" for c in checkpoints)
+    header = (
+        f"| scenario | N | first (s) | first SoC / makespan | {heads} "
+        f"| lacam3 10 s SoC / makespan | SoC at {checkpoints[-1]:g} s / lacam3 |"
+    )
+    print(f"LaCAM* (seed {seed}) against lacam3's published numbers\n")
+    print(header)
+    print("|" + "---|" * (header.count("|") - 1))
+    for label, n in REFERENCE:
+        if only is None or f"{label}:{n}" in only:
+            print(reference_row(label, n, checkpoints, seed), flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--time-limit", type=float, default=10.0, help="LaCAM* budget (s)")
@@ -101,6 +166,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--planners", nargs="+", default=["pibt", "lacam*"], choices=[*PLANNERS, *ALIASES]
     )
+    parser.add_argument(
+        "--reference", action="store_true", help="LaCAM* checkpoints vs lacam3 (REFERENCE)"
+    )
+    parser.add_argument("--checkpoints", type=float, nargs="+", default=[1.0, 5.0, 30.0])
+    parser.add_argument("--only", nargs="+", help="reference instances as scenario:N")
+    parser.add_argument("--seed", type=int, default=0, help="LaCAM* seed of --reference")
     args = parser.parse_args(argv)
     args.planners = [ALIASES.get(p, p) for p in args.planners]
     if not (MOVINGAI / "maps").is_dir():
@@ -108,6 +179,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     warm_pibt()
     warm_lacam()
+    if args.reference:
+        reference_table(sorted(args.checkpoints), args.only, args.seed)
+        return 0
     print(f"LaCAM* time limit {args.time_limit:g} s; PIBT max_steps {args.pibt_steps}\n")
     print(HEADER)
     print("|" + "---|" * (HEADER.count("|") - 1))

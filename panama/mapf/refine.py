@@ -67,7 +67,7 @@ class RefineConfig:
     neighbourhood_size: int = 8
     neighbourhoods: tuple[str, ...] = ("agent", "map")
     reaction: float = 0.1
-    search_share: float = 0.2
+    search_share: float = 0.1
     slice_s: float = 0.1
     stall_steps: int = 500
     strict: bool = False

@@ -117,6 +117,32 @@ def clear(occ, hz, path, end, goal, i):
 
 
 @numba.njit(cache=True)
+def _goal_penalty(occ, goal, horizon):
+    """(horizon + 2,) int64: least extra loss, over the distance, of an agent that cannot be on
+    its goal before time a, given when the others occupy the goal.
+
+    Resting on the goal from a free time a costs |I| + 1 for every later occupied interval I
+    (leave just before, come back just after); arriving later costs 1 per step of delay; so
+    ``late[a] = min(S(a), 1 + late[a + 1])`` on free times (S: that sum of later intervals) and
+    ``1 + late[a + 1]`` on occupied ones. Added to the distance it is an admissible, consistent
+    A* heuristic that sees the cost of a busy goal, which the distance alone does not: without
+    it A* expands every cheaper space-time state before accepting the dodges.
+    """
+    late = np.zeros(horizon + 2, dtype=np.int64)
+    later, run = 0, 0  # S(a); length of the occupied interval being scanned
+    for a in range(horizon, -1, -1):
+        if occ[a, goal] != -1:
+            run += 1
+            late[a] = 1 + late[a + 1]
+        else:
+            if run > 0:
+                later += run + 1
+                run = 0
+            late[a] = min(later, 1 + late[a + 1])
+    return late
+
+
+@numba.njit(cache=True)
 def plan_path(
     start, goal, dist_i, nbr, deg, occ, horizon, bound, allow_late, tbq, aws, out, max_expand
 ):
@@ -135,7 +161,8 @@ def plan_path(
     for t in range(horizon + 1):
         if occ[t, goal] != -1:
             last = t
-    h0 = np.int64(dist_i[start])
+    late = _goal_penalty(occ, goal, horizon)
+    h0 = np.int64(dist_i[start]) + late[min(dist_i[start], horizon + 1)]
     bound = min(bound, MAX_BOUND)
     if last == horizon or occ[0, start] != -1 or h0 > bound:
         return -1
@@ -170,7 +197,7 @@ def plan_path(
                 if j != -1 and occ[nt, v] == j:
                     continue  # swap conflict
             ng = g + (0 if (v == goal and u == goal) else 1)
-            hu = np.int64(dist_i[u])
+            hu = np.int64(dist_i[u]) + late[min(nt + dist_i[u], horizon + 1)]
             if ng + hu > bound:
                 continue
             ns = nt * nv + u

@@ -14,7 +14,7 @@ from panama.mapf.lacam import plan_lacam, warmup
 from panama.mapf.lacam_search import LaCAMSearch
 from panama.mapf.pibt import prepare
 from panama.mapf.refine import RefineConfig, Refiner
-from panama.mapf.refine_kernels import clear, plan_path
+from panama.mapf.refine_kernels import _goal_penalty, clear, plan_path
 from panama.maps import GridMap, largest_component, parse_ascii, sample_instance
 
 OPEN_2X3 = parse_ascii("""
@@ -37,12 +37,12 @@ def _compiled():
     warmup()
 
 
-def refiner_for(grid, paths, **kwargs):
+def refiner_for(grid, paths, sinr=None, **kwargs):
     """A refiner on a hand-built plan: ``paths`` lists each agent's cells, padded by staying."""
     horizon = max(len(p) for p in paths) - 1
     cells = np.array([p + [p[-1]] * (horizon + 1 - len(p)) for p in paths])  # (N, T+1, 2)
     starts, goals = cells[:, 0], cells[:, -1]
-    problem = prepare(grid, starts, goals)
+    problem = prepare(grid, starts, goals, sinr)
     configs = (cells[..., 0] * grid.shape[1] + cells[..., 1]).T.astype(np.int32)  # (T+1, N)
     assert validate_solution(grid, starts, goals, problem.to_cells(configs)).ok
     return Refiner(problem, configs, **kwargs), problem
@@ -85,6 +85,16 @@ def test_waits_on_its_goal_for_free_and_steps_aside_for_a_passer_by():
     assert validate_solution(OPEN_2X3, plan[0], plan[-1], plan).ok
 
 
+@pytest.mark.parametrize("good_row", [0, 1])
+def test_network_aware_replanning_prefers_covered_cells(good_row):
+    # Three equally short routes from (0,0) to (1,2); SINR decides between them (lacam_net).
+    sinr = np.full(OPEN_2X3.shape, 0.2)
+    sinr[good_row] = 0.9
+    refiner, problem = refiner_for(OPEN_2X3, [[(0, 0), (0, 1), (1, 1), (1, 2)]], sinr=sinr)
+    middle = [(0, 1), (0, 2)] if good_row == 0 else [(1, 0), (1, 1)]
+    assert replanned_cells(refiner, problem, 0) == [(0, 0), *middle, (1, 2)]
+
+
 def test_no_path_within_the_bound():
     crosser = [(0, 1), (1, 1), (2, 1)]
     slow = [(1, 0)] * 4 + [(1, 1), (1, 2)]
@@ -98,6 +108,13 @@ def test_no_path_within_the_bound():
         assert e == arrival
     e = plan_path(start[1], goal[1], dist[1], *args, 3, True, tbq, refiner.aws, out, 2)
     assert e == -1  # out of expansions: the goal is found at the third
+
+
+def test_goal_penalty_counts_the_dodges_a_busy_goal_forces():
+    occ = np.full((10, 1), -1, dtype=np.int32)  # one cell, the goal, busy at t = 3, 4 and 7
+    occ[[3, 4, 7], 0] = 5
+    # From t <= 2: dodge [3, 4] (3) and [7] (2); from 5-6: dodge [7]; arriving at 7 means 8.
+    assert _goal_penalty(occ, 0, 9).tolist() == [5, 5, 5, 4, 3, 2, 2, 1, 0, 0, 0]
 
 
 def test_makespan_objective_never_lengthens_the_plan():
