@@ -11,7 +11,9 @@ restarts it. Both always hold a valid plan, so a valid plan exists at any moment
 solution and the returned one is the best seen. An empty search stack still proves optimality.
 
 Not ported from lacam3: its multi-threaded multiple PIBT runs (the best of 10 successors), the
-SUO scatter guide paths and the recursive LaCAM refiner.
+SUO scatter guide paths and the recursive LaCAM refiner. With the refiner alone LaCAM* reaches
+lacam3's published costs within 5 s on one thread (docs/baselines.md), and scatter would delay
+the first solution.
 """
 
 from __future__ import annotations
@@ -88,7 +90,12 @@ class _Anytime:
         return False
 
     def refine_and_search(
-        self, config: RefineConfig, deadline: float, max_nodes: int | None, seed: int
+        self,
+        config: RefineConfig,
+        deadline: float,
+        max_nodes: int | None,
+        seed: int,
+        max_steps: int | None,
     ) -> bool:
         """The anytime phase until ``deadline``; True if the search exhausted its space."""
         search = self.search
@@ -98,6 +105,7 @@ class _Anytime:
             search.solution(),
             seed=seed,
             makespan_objective=search.makespan_obj,
+            max_makespan=max_steps,
             config=config,
         )
         refine_s = config.slice_s * (1 - config.search_share)
@@ -177,7 +185,8 @@ def plan_lacam(
         restart_prob: chance to push the root instead of a re-discovered node (lacam3: 0.1).
         random_insert_prob: after the first solution, chance to resume a random open node.
         max_nodes: cap on explored configurations (memory guard); None = unlimited.
-        max_steps: if given, a best plan longer than that is reported as not solved.
+        max_steps: if given, a best plan longer than that is reported as not solved (the
+            refiner keeps its paths within it).
         refine: after the first solution, alternate the search with LNS refinement
             (:class:`~panama.mapf.refine.RefineConfig`; True = its defaults, False = the search
             alone). With the makespan objective the refiner lowers the sum of loss at a
@@ -222,7 +231,7 @@ def plan_lacam(
         if config is None:
             exhausted = run.search_only(deadline, max_nodes)
         else:
-            exhausted = run.refine_and_search(config, deadline, max_nodes, seed)
+            exhausted = run.refine_and_search(config, deadline, max_nodes, seed, max_steps)
             info.update(run.refiner.stats() if run.refiner is not None else {})
     run.tick(final=True)
     configs, cost = run.best()

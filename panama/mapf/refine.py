@@ -8,14 +8,17 @@ paths if their total cost is not larger. :class:`Refiner` does that, one neighbo
 by adaptive weights:
 
 - ``random``: agents drawn uniformly (lacam3's only kind);
-- ``agent``: a delayed agent and the agents found on random walks through the space-time cells
-  from which it could still arrive earlier (the agents in its way);
+- ``agent``: a late agent (arrival minus distance) and the agents found on random walks through
+  the space-time cells from which it could still arrive earlier (the agents in its way);
 - ``map``: the agents that cross the cells nearest to a random cell of a random path.
 
-Every step keeps the plan conflict-free (the replanned paths avoid all reserved cells and edges),
-so the refiner's plan is valid at any moment; its cost never increases. The compiled parts are
-in :mod:`panama.mapf.refine_kernels`; :func:`panama.mapf.lacam.plan_lacam` alternates a refiner
-with its own search after the first solution (:class:`RefineConfig`).
+The cost is LaCAM*'s sum of loss (a wait on the goal is free); a neighbourhood's new paths are
+kept if their loss is lower, or equal with a sum of arrival times that is not larger (so ties
+move towards a lower sum of costs). Every step keeps the plan conflict-free (the replanned paths
+avoid all reserved cells and edges), so the refiner's plan is valid at any moment, and its cost
+never increases. The compiled parts are in :mod:`panama.mapf.refine_kernels`;
+:func:`panama.mapf.lacam.plan_lacam` alternates a refiner with its own search after the first
+solution (:class:`RefineConfig`).
 """
 
 from __future__ import annotations
@@ -48,10 +51,12 @@ class RefineConfig:
     Attributes:
         neighbourhood_size: agents replanned together in one LNS step. MAPF-LNS's default 8:
             big enough that agents blocking each other move together, small enough that a step
-            takes about a millisecond at N = 256.
-        neighbourhoods: the kinds to choose from (subset of :data:`NEIGHBOURHOODS`).
+            takes milliseconds at N = 256 (4 and 16 did about as well per unit of work).
+        neighbourhoods: the kinds to choose from (subset of :data:`NEIGHBOURHOODS`). Agent-
+            and map-based: at equal work each beat lacam3's random kind on the warehouse and
+            random-32-32-10 instances with N = 256, and the pair beat all three together.
         reaction: ALNS weight update rate; a kind's weight moves towards its recent gain per
-            replanned agent (MAPF-LNS uses 0.01; faster suits budgets of a few seconds).
+            replanned agent, floored at 0.05 (MAPF-LNS uses 0.01, which did about as well).
         search_share: share of each alternation given to LaCAM*'s own search. The search proves
             optimality on small instances and splices refined configurations with explored
             ones; on large instances the refiner does nearly all the improving.
@@ -59,8 +64,8 @@ class RefineConfig:
         stall_steps: after this many steps in a row without gain the refiner counts as stalled:
             its slice ends and it takes every second, fourth, ... up to every 16th turn until it
             gains again, so the search gets the time once the refiner has converged.
-        strict: accept only strictly cheaper neighbourhoods (False also accepts equal cost,
-            which lets the plan drift across plateaus).
+        strict: accept only strictly cheaper neighbourhoods (False also accepts equal loss
+            when no arrival gets later in total, which lets the plan drift across plateaus).
         max_expansions: A* expansions per replanned agent before the step gives up.
     """
 
@@ -90,12 +95,18 @@ class RefineConfig:
 class Refiner:
     """A conflict-free plan under LNS refinement (see the module docstring).
 
+    Memory: the reservation table and the A* scratch arrays hold one entry per cell and time
+    step, 16 bytes per (cell, step) with the table's 50 % of spare steps (about 65 MB for the
+    161 x 63 warehouse at makespan 270).
+
     Args:
         problem: the flattened instance (:func:`panama.mapf.pibt.prepare`).
         configs: (T+1, N) int32 a valid plan: row 0 the starts, the last row the goals.
         seed: seeds the neighbourhoods and replanning orders.
         makespan_objective: keep the makespan from growing (paths must arrive by it); the
             cost reduced is then the sum of loss at a makespan that never increases.
+        max_makespan: no replanned path may arrive later than this (the caller's horizon,
+            e.g. ``max_steps``); None = no limit.
         config: the LNS settings.
     """
 
@@ -106,10 +117,12 @@ class Refiner:
         *,
         seed: int = 0,
         makespan_objective: bool = False,
+        max_makespan: int | None = None,
         config: RefineConfig | None = None,
     ) -> None:
         self.config = config or RefineConfig()
         self.makespan_objective = makespan_objective
+        self.max_makespan = (1 << 30) if max_makespan is None else int(max_makespan)
         self.goal = problem.goal
         lb = problem.dist[np.arange(problem.num_agents), problem.start].astype(np.int64)
         tbq = np.rint(problem.tb_base * ((1 << TB_BITS) - 1)).astype(np.int64)
@@ -173,6 +186,13 @@ class Refiner:
         return int(self.hz[0])
 
     @property
+    def t_max(self) -> int:
+        """Latest arrival a replanned path may have."""
+        return (
+            min(self.makespan, self.max_makespan) if self.makespan_objective else self.max_makespan
+        )
+
+    @property
     def cost(self) -> int:
         """The objective the search compares: makespan or sum of loss."""
         return self.makespan if self.makespan_objective else self.loss
@@ -202,7 +222,7 @@ class Refiner:
             self.aws,
             self.tmp,
             cfg.strict,
-            not self.makespan_objective,
+            self.t_max,
             cfg.max_expansions,
             self.rng,
         )
@@ -233,14 +253,15 @@ class Refiner:
 
     def replan_agent(self, i: int) -> np.ndarray | None:
         """Agent i's least-loss path against everyone else's (the plan is left unchanged);
-        (T_i+1,) int32 vertices up to its arrival, or None if there is none."""
+        (T_i+1,) int32 vertices up to its arrival, or None if none arrives by :attr:`t_max`
+        within ``max_expansions``."""
         goal, path, end = self.goal[i], self.paths[i], self.ends[i]
         clear(self.occ, self.hz, path, end, goal, i)
         out = np.zeros(self.cap, dtype=np.int32)
         nbr, deg, dist, start, _, _, tbq = self.inst
         e = plan_path(
-            start[i], goal, dist[i], nbr, deg, self.occ, self.hz[0], 1 << 30,
-            not self.makespan_objective, tbq, self.aws, out, self.config.max_expansions,
+            start[i], goal, dist[i], nbr, deg, self.occ, self.hz[0], 1 << 30, self.t_max, tbq,
+            self.aws, out, self.config.max_expansions,
         )  # fmt: skip
         enroll(self.occ, self.hz, path, end, goal, i)
         return None if e < 0 else out[: e + 1].copy()

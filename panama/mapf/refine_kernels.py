@@ -143,15 +143,13 @@ def _goal_penalty(occ, goal, horizon):
 
 
 @numba.njit(cache=True)
-def plan_path(
-    start, goal, dist_i, nbr, deg, occ, horizon, bound, allow_late, tbq, aws, out, max_expand
-):
+def plan_path(start, goal, dist_i, nbr, deg, occ, horizon, bound, t_max, tbq, aws, out, max_expand):
     """Least-loss conflict-free path start -> goal against ``occ``; its arrival time, or
     -1 (none with loss <= bound within ``max_expand`` expansions) or -2 (longer than ``out``).
 
-    ``allow_late`` lets the path continue in the static layer past ``horizon`` (sum of loss);
-    without it the path must arrive by ``horizon`` (the makespan objective's cap). The path is
-    written to ``out[:arrival + 1]``; its trailing waits on the goal are dropped.
+    The path must arrive by ``t_max``; past ``horizon`` it continues in the static layer (with
+    ``t_max = horizon``, the makespan objective's cap, it cannot). It is written to
+    ``out[:arrival + 1]``; its trailing waits on the goal are dropped.
     """
     state, gen_arr = aws
     gen_arr[0] += 1
@@ -180,12 +178,13 @@ def plan_path(
         t, v = s // nv, s % nv
         if v == goal and t > last:
             gen_arr[1] += expanded
-            return _write_path(s, goal, state, nv, out)
+            end = _write_path(s, goal, state, nv, out)
+            return -1 if end > t_max else end
         expanded += 1
         if expanded > max_expand:
             break
         static = t >= horizon
-        if static and not allow_late:
+        if (static and t_max <= horizon) or t >= t_max:
             continue
         nt = horizon if static else t + 1
         for k in range(deg[v] + 1):
@@ -230,7 +229,7 @@ def _write_path(s, goal, state, nv, out):
 
 
 @numba.njit(cache=True)
-def lns_step(agents, inst, plan, aws, tmp, strict, allow_late, max_expand, rng):
+def lns_step(agents, inst, plan, aws, tmp, strict, t_max, max_expand, rng):
     """Replan ``agents`` (in a random order) against everyone else; keep the result if its total
     loss is lower, or equal with a sum of arrival times that is not larger (only lower loss if
     ``strict``). ``max_expand`` caps each agent's A*. Returns (status, gain): status 1 kept, 0 rejected, -2 a path outgrew the table (the caller
@@ -254,7 +253,7 @@ def lns_step(agents, inst, plan, aws, tmp, strict, allow_late, max_expand, rng):
         rest -= lb[a]
         bound = old - new - rest - (1 if strict else 0)
         e = plan_path(
-            starts[a], goals[a], dist[a], nbr, deg, occ, hz[0], bound, allow_late, tbq, aws,
+            starts[a], goals[a], dist[a], nbr, deg, occ, hz[0], bound, t_max, tbq, aws,
             tmp[m], max_expand,
         )  # fmt: skip
         if e < 0:

@@ -104,9 +104,9 @@ def test_no_path_within_the_bound():
     clear(refiner.occ, refiner.hz, refiner.paths[1], refiner.ends[1], goal[1], 1)
     args = (nbr, deg, refiner.occ, refiner.hz[0])
     for bound, arrival in ((2, -1), (3, 3)):  # the crosser forces one wait: loss 3
-        e = plan_path(start[1], goal[1], dist[1], *args, bound, True, tbq, refiner.aws, out, 1000)
+        e = plan_path(start[1], goal[1], dist[1], *args, bound, 9, tbq, refiner.aws, out, 1000)
         assert e == arrival
-    e = plan_path(start[1], goal[1], dist[1], *args, 3, True, tbq, refiner.aws, out, 2)
+    e = plan_path(start[1], goal[1], dist[1], *args, 3, 9, tbq, refiner.aws, out, 2)
     assert e == -1  # out of expansions: the goal is found at the third
 
 
@@ -124,6 +124,14 @@ def test_makespan_objective_never_lengthens_the_plan():
     assert refiner.cost == 5
     refiner.run(time.perf_counter() + 0.5)
     assert refiner.cost == 3 and refiner.loss == 5
+
+
+def test_max_makespan_caps_replanned_arrivals():
+    crosser = [(0, 1), (1, 1), (2, 1)]
+    slow = [(1, 0)] * 4 + [(1, 1), (1, 2)]
+    for cap, expected in ((2, None), (3, [(1, 0), (1, 0), (1, 1), (1, 2)])):
+        refiner, problem = refiner_for(PLUS, [crosser, slow], max_makespan=cap)
+        assert replanned_cells(refiner, problem, 1) == expected
 
 
 def test_table_growth_keeps_the_plan():
@@ -164,9 +172,10 @@ def first_solution(grid, starts, goals, seed):
 @given(
     seed=st.integers(0, 2**31 - 1),
     makespan_objective=st.booleans(),
+    capped=st.booleans(),
     kinds=st.sampled_from([("random",), ("agent",), ("map",), ("random", "agent", "map")]),
 )
-def test_refined_plan_is_always_valid_and_never_costlier(seed, makespan_objective, kinds):
+def test_refined_plan_is_always_valid_and_never_costlier(seed, makespan_objective, capped, kinds):
     rng = np.random.default_rng(seed)
     h, w = rng.integers(3, 9, size=2)
     grid = GridMap(rng.random((h, w)) < 0.2)
@@ -180,10 +189,16 @@ def test_refined_plan_is_always_valid_and_never_costlier(seed, makespan_objectiv
         return  # infeasible
     size = int(rng.integers(1, 5))
     config = RefineConfig(neighbourhood_size=size, neighbourhoods=kinds)
+    span = len(configs) - 1
     refiner = Refiner(
-        problem, configs, seed=seed, makespan_objective=makespan_objective, config=config
+        problem,
+        configs,
+        seed=seed,
+        makespan_objective=makespan_objective,
+        max_makespan=span if capped else None,
+        config=config,
     )
-    loss, span = sum_of_loss(problem.to_cells(configs), goals), len(configs) - 1
+    loss = sum_of_loss(problem.to_cells(configs), goals)
     assert (refiner.loss, refiner.makespan) == (loss, span)
     for _ in range(60):
         refiner.step()
@@ -191,7 +206,7 @@ def test_refined_plan_is_always_valid_and_never_costlier(seed, makespan_objectiv
         report = validate_solution(grid, starts, goals, plan)
         assert report.ok, report.errors
         assert sum_of_loss(plan, goals) == refiner.loss <= loss
-        if makespan_objective:
+        if makespan_objective or capped:
             assert makespan(plan, goals) <= span
         loss = refiner.loss
 
