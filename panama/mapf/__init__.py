@@ -1,5 +1,5 @@
-"""Classical multi-agent path finding: PIBT, PIBT+swap, LaCAM*, independent shortest paths, the
-planner registry, the independent solution checker and the paths file.
+"""Classical multi-agent path finding: PIBT, PIBT+swap, LaCAM* (with its LNS refiner), independent
+shortest paths, the planner registry, the independent solution checker and the paths file.
 
 Depends only on ``maps`` and ``planning`` (never on ``env``, ``training`` or ``evaluation``):
 the training's demonstrations replay these planners' plans, and the evaluation compares the
@@ -38,6 +38,7 @@ if TYPE_CHECKING:  # what __getattr__ loads on first use, for type checkers and 
     from panama.mapf.independent import count_conflicts, plan_independent
     from panama.mapf.lacam import plan_lacam, plan_lacam_net
     from panama.mapf.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap, plan_pibt_swap_env
+    from panama.mapf.refine import RefineConfig
 
 # name -> module, imported on first access so numba compiles only what is used.
 _ON_FIRST_USE = {
@@ -49,6 +50,7 @@ _ON_FIRST_USE = {
     "plan_lacam_net": "panama.mapf.lacam",
     "plan_independent": "panama.mapf.independent",
     "count_conflicts": "panama.mapf.independent",
+    "RefineConfig": "panama.mapf.refine",
 }
 
 
@@ -62,6 +64,7 @@ __all__ = [
     "VIOLATION_KINDS",
     "PlanResult",
     "Planner",
+    "RefineConfig",
     "SavedSolution",
     "ValidationReport",
     "Violation",
