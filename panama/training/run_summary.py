@@ -14,12 +14,25 @@ from typing import Any
 
 
 def read_scalar(run: Path, name: str) -> list[tuple[float, float]]:
-    """(step, value) rows of the scalar ``name`` (e.g. ``eval/success``); [] when never logged."""
+    """(step, value) rows of the scalar ``name`` (e.g. ``eval/success``); [] when never logged.
+
+    A run resumed from an older checkpoint logs agent-steps it has logged before; the rows of
+    the abandoned branch (steps at or after the resumed point) are dropped, so the result is
+    the history of the run that went on. Equal consecutive steps (pretraining, an evaluation
+    right after a graduation) are kept.
+    """
     path = run / "csv" / "scalars" / f"{name}.csv"
     if not path.is_file():
         return []
+    rows: list[tuple[float, float]] = []
     with path.open() as f:
-        return [(float(step), float(value)) for step, value in csv.reader(f)]
+        for step, value in csv.reader(f):
+            row = (float(step), float(value))
+            if rows and row[0] < rows[-1][0]:  # steps went back: a resume from an older point
+                while rows and rows[-1][0] >= row[0]:
+                    rows.pop()
+            rows.append(row)
+    return rows
 
 
 def read_events(run: Path) -> list[dict[str, Any]]:
