@@ -38,6 +38,7 @@ from panama.env.reward import (
 )
 from panama.env.types import EnvState, StepResult
 from panama.maps import GridMap
+from panama.utils.validate import require_batch_size
 
 # Reset outputs that are functions of the state alone (valid for every env after a reset).
 _STATE_OBSERVATIONS = (keys.SPATIAL, keys.VECTOR)
@@ -95,6 +96,7 @@ class PanamaEnv(EnvBase):
                  network_builder: NetworkBuilder | None = None, backend: str = "auto",
                  reward_fn: RewardFunction | None = None) -> None:
         cfg = EnvConfig() if cfg is None else cfg
+        batch_size = require_batch_size("PanamaEnv batch_size", batch_size)
         super().__init__(device=device, batch_size=torch.Size(batch_size))
         self.step_backend: StepBackend = make_backend(backend, self.device)
         self.reward_fn: RewardFunction = ShapedReward() if reward_fn is None else reward_fn

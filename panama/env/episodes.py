@@ -15,7 +15,7 @@ from panama.env.fields import FIELD_STORE, path_rows
 from panama.env.observer import Observer
 from panama.env.priority import priority_ranks
 from panama.env.types import EnvState
-from panama.maps import GridMap
+from panama.maps import GridMap, first_duplicate
 
 
 def start_episodes(state: EnvState, observer: Observer, rows: torch.Tensor, pool: list[GridMap],
@@ -67,9 +67,14 @@ def hand_built(grid: GridMap, starts: np.ndarray, goals: np.ndarray,
     gl = np.broadcast_to(np.asarray(goals, dtype=np.int64), (rows, n, 2)).copy()
     tb = np.arange(n) if tiebreak is None else np.asarray(tiebreak, dtype=np.int64)
     tb = np.broadcast_to(tb, (rows, n)).copy()
-    for cells in (st, gl):
-        if not grid.is_free(cells).all() or any(len(np.unique(c, axis=0)) != n for c in cells):
-            raise ValueError("starts and goals must be distinct free cells of the map")
+    for label, cells in (("starts", st), ("goals", gl)):
+        if not grid.is_free(cells).all():
+            raise ValueError(f"{label} must be free cells of the map")
+        for r, row in enumerate(cells):
+            if (pair := first_duplicate(row)) is not None:
+                where = f" (row {r})" if rows > 1 else ""
+                raise ValueError(f"{label} must be distinct cells{where}: agents {pair[0]} and "
+                                 f"{pair[1]} both have {row[pair[1]].tolist()}")
     if any(sorted(row.tolist()) != list(range(n)) for row in tb):
         raise ValueError("tiebreak must be a permutation of 0..N-1")
     return st, gl, tb

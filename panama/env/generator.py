@@ -17,7 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from panama.env.config import EnvConfig
-from panama.maps import GridMap, find_map_for, load_scenario, make_map, sample_instance
+from panama.maps import (
+    GridMap,
+    find_map_for,
+    first_duplicate,
+    load_scenario,
+    make_map,
+    sample_instance,
+)
 
 
 @dataclass(frozen=True)
@@ -50,10 +57,13 @@ def _check_task(grid: GridMap, starts: np.ndarray, goals: np.ndarray, n: int) ->
         if cells.shape != (n, 2):
             raise ValueError(f"{label} must have shape ({n}, 2), got {cells.shape}")
         if not grid.is_free(cells).all():
-            bad = cells[~grid.is_free(cells)][0].tolist()
-            raise ValueError(f"{label} cell {bad} is not a free cell of {grid.name}")
-        if len(np.unique(cells, axis=0)) != n:
-            raise ValueError(f"{label} must be distinct cells")
+            agent = int(np.flatnonzero(~grid.is_free(cells))[0])
+            raise ValueError(f"{label}[{agent}] = {cells[agent].tolist()} (agent {agent}) is not "
+                             f"a free cell of {grid.name}")
+        if (pair := first_duplicate(cells)) is not None:
+            i, j = pair
+            raise ValueError(f"{label} must be distinct cells: agents {i} and {j} both have "
+                             f"{cells[j].tolist()}")
 
 
 class InstanceGenerator:

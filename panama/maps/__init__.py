@@ -5,7 +5,7 @@ from panama.maps.components import component_labels, largest_component
 from panama.maps.errors import MapFormatError
 from panama.maps.generators import empty_map, maze_map, random_map, room_map, warehouse_map
 from panama.maps.grid import ACTION_DELTAS, ACTION_NAMES, GridMap, as_blocked
-from panama.maps.instances import sample_instance
+from panama.maps.instances import first_duplicate, sample_instance
 from panama.maps.movingai import (
     Scenario,
     find_map_for,
@@ -30,6 +30,7 @@ __all__ = [
     "component_labels",
     "empty_map",
     "find_map_for",
+    "first_duplicate",
     "largest_component",
     "load_map",
     "load_scenario",

@@ -26,6 +26,20 @@ def _component_cells(grid: GridMap) -> np.ndarray:
     return cells
 
 
+def first_duplicate(cells: np.ndarray) -> tuple[int, int] | None:
+    """``(i, j)``, i < j, for the first agent j whose cell repeats agent i's, else None.
+
+    Args:
+        cells: (N, 2) int (row, col), one cell per agent.
+    """
+    seen: dict[tuple[int, int], int] = {}
+    for j, (r, c) in enumerate(np.asarray(cells).reshape(-1, 2).tolist()):
+        i = seen.setdefault((r, c), j)
+        if i != j:
+            return i, j
+    return None
+
+
 def sample_instance(
     grid: GridMap,
     num_agents: int,

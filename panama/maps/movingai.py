@@ -12,10 +12,32 @@ import numpy as np
 
 from panama.maps.errors import MapFormatError
 from panama.maps.grid import GridMap
+from panama.maps.instances import first_duplicate
 
 # MovingAI terrain: '.', 'G', 'S' passable; '@', 'O', 'T', 'W' blocked (W = water).
 FREE_CHARS = frozenset(".GS")
 BLOCKED_CHARS = frozenset("@OTW")
+# The one scenario format version MovingAI publishes (some copies write it "1.0").
+SCENARIO_VERSIONS = ("1", "1.0")
+
+
+def read_text_file(path: Path, kind: str) -> str:
+    """The file's text as UTF-8; MapFormatError naming the file, the line and the first byte
+    that is not text (a binary or mislabelled file), or why it cannot be read."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise MapFormatError(path, None, f"cannot read {kind} file ({exc.strerror})") from exc
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise MapFormatError(
+            path,
+            line,
+            f"not a text {kind} file: byte 0x{data[exc.start]:02x} at offset {exc.start} is not "
+            f"UTF-8 (a binary file?)",
+        ) from exc
 
 
 def parse_map_text(text: str, source: str | Path = "<string>", name: str | None = None) -> GridMap:
@@ -78,11 +100,7 @@ def parse_map_text(text: str, source: str | Path = "<string>", name: str | None 
 def load_map(path: str | Path) -> GridMap:
     """Load a MovingAI ``.map`` file; the map's name is the file stem."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise MapFormatError(path, None, f"cannot read map file ({exc.strerror})") from exc
-    return parse_map_text(text, source=path, name=path.stem)
+    return parse_map_text(read_text_file(path, "map"), source=path, name=path.stem)
 
 
 def map_to_text(grid: GridMap) -> str:
@@ -109,6 +127,9 @@ class Scenario:
         goals: (N, 2) int64 (row, col).
         optimal_lengths: (N,) float64, octile single-agent lengths (not 4-connected).
         buckets: (N,) int64.
+        source: the file (or ``<string>``) errors name.
+        lines: (N,) int64 1-based line of each agent in ``source`` (None: agent i on line
+            i + 2, right after the version line).
     """
 
     map_name: str
@@ -119,16 +140,25 @@ class Scenario:
     optimal_lengths: np.ndarray
     buckets: np.ndarray
     source: str = "<scenario>"
+    lines: np.ndarray | None = None
 
     @property
     def num_agents(self) -> int:
         return int(self.starts.shape[0])
 
+    def line_of(self, agent: int) -> int:
+        """The 1-based line of ``agent`` in the source file."""
+        return int(self.lines[agent]) if self.lines is not None else agent + 2
+
     def first(self, n: int) -> Scenario:
-        """The instance with the first ``n`` agents (the MovingAI convention)."""
+        """The instance with the first ``n`` agents (the MovingAI convention).
+
+        Raises MapFormatError (file:line) when two of them share a start or a goal: the env
+        would put two agents on one cell, and a planner would be blamed for the instance.
+        """
         if n > self.num_agents:
             raise ValueError(f"{self.source} has {self.num_agents} agents, {n} were requested")
-        return Scenario(
+        part = Scenario(
             self.map_name,
             self.width,
             self.height,
@@ -137,7 +167,24 @@ class Scenario:
             self.optimal_lengths[:n],
             self.buckets[:n],
             self.source,
+            None if self.lines is None else self.lines[:n],
         )
+        part.check_distinct()
+        return part
+
+    def check_distinct(self) -> None:
+        """Raise MapFormatError (file:line of the later agent) if two agents share a start or
+        two share a goal."""
+        for kind, pts in (("start", self.starts), ("goal", self.goals)):
+            pair = first_duplicate(pts)
+            if pair is not None:
+                i, j = pair
+                raise MapFormatError(
+                    self.source,
+                    self.line_of(j),
+                    f"agent {j} {kind} (row {pts[j, 0]}, col {pts[j, 1]}) is also the {kind} of "
+                    f"agent {i} (line {self.line_of(i)}): agents need distinct {kind}s",
+                )
 
     def check_against(self, grid: GridMap) -> None:
         """Raise MapFormatError unless every start and goal is a free cell of ``grid``."""
@@ -154,21 +201,36 @@ class Scenario:
                 i = int(bad[0])
                 raise MapFormatError(
                     self.source,
-                    i + 2,
+                    self.line_of(i),
                     f"agent {i} {kind} (row {pts[i, 0]}, col {pts[i, 1]}) "
                     f"is not a free cell of {grid.name}",
                 )
 
 
+def _check_version(line: str, source: str | Path, lineno: int) -> None:
+    parts = line.split()
+    if len(parts) != 2 or parts[0].lower() != "version":
+        raise MapFormatError(source, lineno, f"expected a 'version 1' line, got {line!r}")
+    if parts[1] not in SCENARIO_VERSIONS:
+        raise MapFormatError(
+            source, lineno, f"unsupported scenario version {parts[1]!r}; panama reads version 1"
+        )
+
+
 def parse_scenario_text(text: str, source: str | Path = "<string>") -> Scenario:
-    """Parse a ``.scen`` file: a 'version' line, then 9 tab-separated fields per agent."""
+    """Parse a ``.scen`` file: a 'version 1' line, then 9 tab-separated fields per agent."""
     lines = text.splitlines()
     if not lines or not lines[0].lower().startswith("version"):
         raise MapFormatError(source, 1, "expected a 'version 1' first line")
+    _check_version(lines[0], source, 1)
     rows: list[tuple[int, str, int, int, int, int, int, int, float]] = []
+    linenos: list[int] = []
     for lineno, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
         # Some published copies repeat the version line; it carries no task.
-        if not line.strip() or line.lower().startswith("version"):
+        if line.lower().startswith("version"):
+            _check_version(line, source, lineno)
             continue
         parts = line.split("\t") if "\t" in line else line.split()
         if len(parts) != 9:
@@ -190,6 +252,7 @@ def parse_scenario_text(text: str, source: str | Path = "<string>") -> Scenario:
                     source, lineno, f"{label} ({x}, {y}) lies outside the {w}x{h} map"
                 )
         rows.append((b, parts[1].strip(), w, h, sx, sy, gx, gy, opt))
+        linenos.append(lineno)
     if not rows:
         raise MapFormatError(source, len(lines), "scenario has no agent lines")
     names = {r[1] for r in rows}
@@ -206,17 +269,14 @@ def parse_scenario_text(text: str, source: str | Path = "<string>") -> Scenario:
         optimal_lengths=np.array([r[8] for r in rows], dtype=np.float64),
         buckets=np.array([r[0] for r in rows], dtype=np.int64),
         source=str(source),
+        lines=np.array(linenos, dtype=np.int64),
     )
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Load a MovingAI ``.scen`` file; starts and goals come back as (row, col)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise MapFormatError(path, None, f"cannot read scenario file ({exc.strerror})") from exc
-    return parse_scenario_text(text, source=path)
+    return parse_scenario_text(read_text_file(path, "scenario"), source=path)
 
 
 def save_scenario(scen: Scenario, path: str | Path) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Collection
+from collections.abc import Collection, Sequence
 from typing import Any
 
 
@@ -68,4 +68,24 @@ def require_bool(where: str, value: Any) -> bool:
     return value
 
 
-__all__ = ["require_bool", "require_in", "require_int", "require_number", "require_range"]
+def require_batch_size(where: str, value: Any) -> tuple[int, ...]:
+    """``value`` as a batch shape: ``()`` or sizes that are all ints >= 1 (a 0 or -1 would
+    otherwise fail deep inside TensorDict, far from the argument that caused it)."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        value = (value,)
+    if not isinstance(value, Sequence) or isinstance(value, str):
+        raise ValueError(f"{where} must be () or a list of sizes >= 1, got {value!r}")
+    sizes = tuple(value)
+    if any(isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1 for n in sizes):
+        raise ValueError(f"{where} must be () or a list of sizes >= 1, got {list(sizes)!r}")
+    return tuple(int(n) for n in sizes)
+
+
+__all__ = [
+    "require_batch_size",
+    "require_bool",
+    "require_in",
+    "require_int",
+    "require_number",
+    "require_range",
+]

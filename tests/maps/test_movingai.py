@@ -143,3 +143,52 @@ def test_ascii_and_grid_basics():
 def test_repeated_version_line_is_tolerated():
     scen = parse_scenario_text("version 1\n" + SCEN_TEXT)
     assert scen.num_agents == 2
+
+
+PNG_BYTES = b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\x00\x00\x00\x10"
+
+
+@pytest.mark.parametrize(("suffix", "loader"), [(".map", load_map), (".scen", load_scenario)])
+def test_binary_file_is_named_in_the_error(tmp_path: Path, suffix, loader):
+    path = tmp_path / f"picture{suffix}"
+    path.write_bytes(PNG_BYTES)
+    with pytest.raises(MapFormatError, match="not a text") as err:
+        loader(path)
+    assert str(path) in str(err.value) and "byte 0x89 at offset 0" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "line"),
+    [
+        ("version 9\n" + SCEN_TEXT.split("\n", 1)[1], 1),
+        ("version 1\n" + SCEN_TEXT.split("\n", 1)[1] + "version 2\n", 4),
+        ("version\n" + SCEN_TEXT.split("\n", 1)[1], 1),
+    ],
+)
+def test_scenario_version_is_checked(text, line):
+    with pytest.raises(MapFormatError, match="version") as err:
+        parse_scenario_text(text, source="v.scen")
+    assert err.value.line == line and str(err.value).startswith(f"v.scen:{line}:")
+    assert parse_scenario_text("version 1.0\n" + SCEN_TEXT.split("\n", 1)[1]).num_agents == 2
+
+
+DUPLICATES = (
+    "version 1\n"
+    "0\tm.map\t8\t8\t1\t1\t5\t5\t1\n"
+    "\n"  # a blank line: line numbers must still be the file's
+    "0\tm.map\t8\t8\t2\t2\t6\t6\t1\n"
+    "0\tm.map\t8\t8\t1\t1\t7\t7\t1\n"  # agent 2 starts where agent 0 starts
+    "0\tm.map\t8\t8\t3\t3\t6\t6\t1\n"  # agent 3's goal is agent 1's
+)
+
+
+def test_duplicate_starts_or_goals_are_rejected_with_file_and_line():
+    scen = parse_scenario_text(DUPLICATES, source="dup.scen")
+    assert scen.first(2).num_agents == 2  # the first two agents are a valid instance
+    with pytest.raises(MapFormatError, match=r"^dup\.scen:5: agent 2 start \(row 1, col 1\)"):
+        scen.first(3)
+    with pytest.raises(MapFormatError, match=r"agent 0 \(line 2\)"):
+        scen.first(3)
+    swapped = DUPLICATES.replace("1\t1\t7\t7", "4\t4\t7\t7")
+    with pytest.raises(MapFormatError, match=r"^dup\.scen:6: agent 3 goal \(row 6, col 6\).*agent 1"):
+        parse_scenario_text(swapped, source="dup.scen").first(4)
