@@ -16,7 +16,9 @@ from pathlib import Path
 
 from panama.training.checkpoint import load_checkpoint, save_atomic
 
-POLICY_KEYS = ("format", "model_config", "env_config", "model", "state", "config")
+POLICY_KEYS = (
+    "format_marker", "format", "model_config", "env_config", "model", "state", "config"
+)
 
 
 def keep(run: Path, dest: Path) -> list[Path]:

@@ -19,10 +19,15 @@ from pathlib import Path
 from typing import Any
 
 from panama.pretrained import CARD_SUFFIX, PRETRAINED_DIR, WEIGHTS_SUFFIX
-from panama.training.checkpoint import load_checkpoint, save_atomic
+from panama.training.checkpoint import (
+    FORMAT_MARKER,
+    FORMAT_MARKER_KEY,
+    load_checkpoint,
+    save_atomic,
+)
 from panama.training.run_summary import summarize
 
-POLICY_KEYS = ("format", "model_config", "env_config", "model")
+POLICY_KEYS = (FORMAT_MARKER_KEY, "format", "model_config", "env_config", "model")
 
 
 def final_checkpoint(run: Path) -> Path:
@@ -36,10 +41,11 @@ def final_checkpoint(run: Path) -> Path:
 def policy_payload(checkpoint: Path) -> dict[str, Any]:
     """The part of a checkpoint a policy needs (what ``load_policy`` reads)."""
     payload = load_checkpoint(checkpoint)
-    missing = [k for k in POLICY_KEYS if k not in payload]
+    # checkpoints from before the format marker get it here (load_checkpoint checked them)
+    missing = [k for k in POLICY_KEYS if k not in payload and k != FORMAT_MARKER_KEY]
     if missing:
         raise ValueError(f"{checkpoint}: not a policy checkpoint, missing {missing}")
-    return {k: payload[k] for k in POLICY_KEYS}
+    return {k: payload[k] for k in POLICY_KEYS if k in payload} | {FORMAT_MARKER_KEY: FORMAT_MARKER}
 
 
 def make_card(run: Path, checkpoint: Path) -> dict[str, Any]:

@@ -8,6 +8,11 @@ entry is a tensor or a plain Python value, so ``torch.load(weights_only=True)`` 
 
 Files: ``last.pt`` (rewritten every interval; write to ``last.pt.tmp``, then ``os.replace``, so a
 kill never leaves a torn file) and ``stage<k>.pt`` (the policy at the graduation of stage k).
+
+Every file carries ``format_marker = "panama-checkpoint"`` and ``format`` (the version, 1), and
+:func:`load_checkpoint` checks both, so a foreign, truncated or newer file gets a
+:class:`CheckpointError` that names the file instead of a ``KeyError`` from deep inside.
+Files written before the marker existed (``format == 1`` alone) still load.
 """
 
 from __future__ import annotations
@@ -28,7 +33,15 @@ from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_
 from panama.utils.validate import require_int, require_number
 
 FORMAT_VERSION = 1
+FORMAT_MARKER_KEY = "format_marker"
+FORMAT_MARKER = "panama-checkpoint"
 LAST = "last.pt"
+# what load_policy reads; a run's checkpoint has the training state besides
+POLICY_KEYS = ("model_config", "env_config", "model")
+
+
+class CheckpointError(ValueError):
+    """A file that is not a checkpoint this version of panama can read; names the file."""
 
 
 @dataclass
@@ -91,11 +104,54 @@ def find_checkpoint(path: str | Path) -> Path:
     )
 
 
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}"
+
+
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    payload = torch.load(find_checkpoint(path), map_location="cpu", weights_only=True)
-    if payload.get("format") != FORMAT_VERSION:
-        raise ValueError(f"unsupported checkpoint format {payload.get('format')!r}")
+    """The payload of a checkpoint (file, run dir or shipped policy name), format checked.
+
+    Raises:
+        FileNotFoundError: nothing at ``path``.
+        CheckpointError: unreadable (truncated, not a torch file), not a panama checkpoint,
+            or a format this version does not read; the message names the file.
+    """
+    file = find_checkpoint(path)
+    try:
+        payload = torch.load(file, map_location="cpu", weights_only=True)
+    except Exception as exc:  # a torn zip, a foreign pickle, not a torch file at all
+        raise CheckpointError(
+            f"{file}: not a readable checkpoint (truncated or not a torch file? "
+            f"{_first_line(exc)})"
+        ) from exc
+    check_format(payload, file)
     return payload
+
+
+def check_format(payload: Any, file: Path | str) -> None:
+    """Raise CheckpointError unless ``payload`` is a panama checkpoint of a readable format."""
+    if not isinstance(payload, dict):
+        raise CheckpointError(f"{file}: not a panama checkpoint (it holds a {type(payload)})")
+    marker, version = payload.get(FORMAT_MARKER_KEY), payload.get("format")
+    if marker is None and version != 1:  # files from before the marker: format 1 only
+        shown = ", ".join(sorted(map(str, payload))[:8])
+        raise CheckpointError(
+            f"{file}: not a panama checkpoint (no {FORMAT_MARKER_KEY!r} and no format 1; it "
+            f"holds {shown or 'nothing'})"
+        )
+    if marker is not None and marker != FORMAT_MARKER:
+        raise CheckpointError(f"{file}: not a panama checkpoint (marker {marker!r})")
+    if version != FORMAT_VERSION:
+        newer = isinstance(version, int) and version > FORMAT_VERSION
+        raise CheckpointError(
+            f"{file}: checkpoint format {version!r} "
+            + ("is newer than this panama reads" if newer else "is not one panama reads")
+            + f" (format {FORMAT_VERSION})"
+        )
+    missing = [k for k in POLICY_KEYS if k not in payload]
+    if missing:
+        raise CheckpointError(f"{file}: checkpoint without {missing} (cut short while written?)")
 
 
 def observation_shape(env_cfg: EnvConfig) -> ObservationShape:
@@ -124,9 +180,15 @@ def load_policy(
         >>> rollout = env.rollout(env_cfg.max_steps, policy)
     """
     payload = load_checkpoint(path)
-    env_cfg = env_config_from_dict(payload["env_config"])
-    qnet = build_qnet(QNetConfig(**payload["model_config"]), observation_shape(env_cfg))
-    qnet.load_state_dict(payload["model"])
+    try:
+        env_cfg = env_config_from_dict(payload["env_config"])
+        qnet = build_qnet(QNetConfig(**payload["model_config"]), observation_shape(env_cfg))
+        qnet.load_state_dict(payload["model"])
+    except (TypeError, ValueError, KeyError, RuntimeError) as exc:
+        raise CheckpointError(
+            f"{find_checkpoint(path)}: the weights do not fit the model and env config the "
+            f"checkpoint names ({_first_line(exc)})"
+        ) from exc
     policy = make_qvalue_policy(qnet, qnet_actions(payload)).to(device)
     return policy.eval(), env_cfg
 
@@ -138,6 +200,7 @@ def qnet_actions(payload: dict[str, Any]) -> int:
 def model_payload(model_cfg: QNetConfig, env_cfg: EnvConfig) -> dict[str, Any]:
     """The part of a checkpoint ``load_policy`` needs besides the weights."""
     return {
+        FORMAT_MARKER_KEY: FORMAT_MARKER,
         "format": FORMAT_VERSION,
         "model_config": asdict(model_cfg),
         "env_config": asdict(env_cfg),

@@ -6,6 +6,10 @@ epsilon-greedy actor. The learner pushes ``TensorDict.from_module(actor)`` on a 
 EGreedyModule's ``eps`` is a buffer of that module, so the current epsilon travels with the
 weights (docs/training.md). Giving the collector the learner's own module would share its
 memory with the workers and bypass the push entirely.
+
+Workers die with the learner (``panama.utils.lifeline``: a SIGKILL of the learner leaves no
+orphan), and a collector whose worker fails while starting is taken apart before the error
+goes on, so the run ends with the worker's message instead of hanging at exit.
 """
 
 from __future__ import annotations
@@ -14,10 +18,12 @@ import contextlib
 import copy
 import gc
 import math
+import os
 import signal
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from typing import Any
 
 import numpy as np
 import torch
@@ -29,6 +35,7 @@ from torchrl.envs import EnvBase, RewardSum, TransformedEnv
 from panama import keys
 from panama.env import EnvConfig, make_env
 from panama.keys import EPISODE_REWARD
+from panama.utils.lifeline import die_with_parent
 from panama.utils.validate import require_in, require_int
 
 
@@ -70,14 +77,23 @@ class CollectorConfig:
 
 
 def make_train_env(
-    cfg: EnvConfig, batch_size: int, seed: int, threads: int = 0, worker: bool = False
+    cfg: EnvConfig,
+    batch_size: int,
+    seed: int,
+    threads: int = 0,
+    worker: bool = False,
+    parent_pid: int | None = None,
 ) -> TransformedEnv:
     """PanamaEnv ``[batch_size]`` plus a RewardSum of each agent's return (picklable factory).
 
     ``worker=True`` (inside a collector process): set the torch thread count and ignore
-    SIGINT, so a terminal's Ctrl-C reaches only the learner, which stops the workers itself.
+    SIGINT, so a terminal's Ctrl-C reaches only the learner, which stops the workers itself;
+    with ``parent_pid`` (the learner's pid, taken in the learner), the worker also dies when
+    that process does, however it ends.
     """
     if worker:
+        if parent_pid is not None:
+            die_with_parent(parent_pid)
         if threads > 0:
             torch.set_num_threads(threads)
         with contextlib.suppress(ValueError):  # not the main thread: nothing to do
@@ -120,8 +136,17 @@ def worker_seeds(
 def _env_fns(
     cfg: CollectorConfig, env_cfg: EnvConfig, seeds: list[int]
 ) -> list[Callable[[], EnvBase]]:
+    parent = os.getpid()
     return [
-        partial(make_train_env, env_cfg, cfg.envs_per_worker, s, cfg.worker_threads, worker=True)
+        partial(
+            make_train_env,
+            env_cfg,
+            cfg.envs_per_worker,
+            s,
+            cfg.worker_threads,
+            worker=True,
+            parent_pid=parent,
+        )
         for s in seeds
     ]
 
@@ -131,14 +156,48 @@ def _frames(cfg: CollectorConfig) -> int:
     return math.ceil(cfg.frames_per_batch / cfg.envs_per_worker) * cfg.envs_per_worker
 
 
+def guarded(cls: type[BaseCollector], *args: Any, **kwargs: Any) -> BaseCollector:
+    """``cls(*args, **kwargs)``, taken apart again if construction fails.
+
+    A multi-process collector whose worker raises while starting re-raises the worker's error
+    from its constructor, but keeps what it had built: live pipes, queues and a weight-sync
+    scheme whose ``__del__`` then runs only at interpreter exit, where it starts a queue
+    feeder thread and waits for it forever. Building the object ourselves keeps a handle on
+    the half-built collector, so its workers and schemes are shut down while the error is
+    still on its way (and the run ends with the worker's message and exit code 1).
+    """
+    collector: Any = cls.__new__(cls)  # type: ignore[call-overload]
+    try:
+        collector.__init__(*args, **kwargs)
+    except BaseException:
+        dismantle(collector)
+        raise
+    return collector
+
+
+def dismantle(collector: BaseCollector, timeout_s: float = 5.0) -> None:
+    """Shut down a (possibly half-built) collector: workers, then weight-sync schemes."""
+    with contextlib.suppress(Exception):
+        collector.shutdown(timeout=timeout_s, raise_on_error=False)
+    for scheme in (getattr(collector, "_weight_sync_schemes", None) or {}).values():
+        with contextlib.suppress(Exception):
+            scheme.shutdown()
+    gc.collect()
+
+
 def _multi_async(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
-    return MultiAsyncCollector(
-        _env_fns(cfg, env_cfg, seeds), actor, frames_per_batch=_frames(cfg), total_frames=-1
+    return guarded(
+        MultiAsyncCollector,
+        _env_fns(cfg, env_cfg, seeds),
+        actor,
+        frames_per_batch=_frames(cfg),
+        total_frames=-1,
     )
 
 
 def _multi_sync(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
-    return MultiSyncCollector(
+    return guarded(
+        MultiSyncCollector,
         _env_fns(cfg, env_cfg, seeds),
         actor,
         frames_per_batch=_frames(cfg) * len(seeds),

@@ -24,7 +24,7 @@ from panama.training.run_logger import LoggerConfig
 from panama.utils.validate import require_int
 
 
-def _training_env() -> EnvConfig:
+def training_env() -> EnvConfig:
     """The design's env with half of the training episodes MovingAI-style (uniform starts and
     goals) next to the planted head-on pairs, so training covers what evaluation uses."""
     return EnvConfig(uniform_fraction=0.5)
@@ -42,7 +42,12 @@ class TrainConfig:
             multi-process collectors lower it to cores - workers).
         total_agent_steps: cap on agent-steps over the whole run (0 = none; stages end on
             graduation or on ``curriculum.max_stage_agent_steps``).
-        resume: a run dir or ``.pt`` file to continue from ("" = fresh run).
+        resume: a run dir or ``.pt`` file to continue from ("" = fresh run). The composed
+            config must match the checkpoint's (``panama.training.config_check``).
+        resume_allow_changes: keys or groups of the config that may differ from the
+            checkpoint's on resume (``[algo.eps_end,curriculum.max_stage_agent_steps]``,
+            ``[curriculum]``); empty = none, so a resume never silently continues a run on
+            another model, curriculum, env or algorithm.
         name: experiment name (wandb run name, logs).
         env: base env config; each curriculum stage overrides map, num_agents and max_steps.
             Default: the design's env with ``uniform_fraction=0.5``.
@@ -55,8 +60,9 @@ class TrainConfig:
     threads: int = 0
     total_agent_steps: int = 0
     resume: str = ""
+    resume_allow_changes: list[str] = field(default_factory=list)
     name: str = "panama"
-    env: EnvConfig = field(default_factory=_training_env)
+    env: EnvConfig = field(default_factory=training_env)
     model: QNetConfig = field(default_factory=QNetConfig)
     algo: AlgoConfig = field(default_factory=AlgoConfig)
     optim: OptimConfig = field(default_factory=OptimConfig)

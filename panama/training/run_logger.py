@@ -12,6 +12,7 @@ import logging
 import os
 import subprocess
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -83,8 +84,15 @@ class RunLogger:
     """Fan-out of scalars to the selected TorchRL loggers, plus events and the progress bar."""
 
     def __init__(
-        self, cfg: LoggerConfig, run_dir: Path, hparams: dict[str, Any], name: str = "panama"
+        self,
+        cfg: LoggerConfig,
+        run_dir: Path,
+        hparams: dict[str, Any],
+        name: str = "panama",
+        clock: Callable[[], float] | None = None,
     ) -> None:
+        """``clock``: the run's wall seconds for events (default: seconds since this logger
+        started); a resumed run passes one that continues from its checkpoint's total."""
         self.cfg, self.run_dir = cfg, run_dir
         run_dir.mkdir(parents=True, exist_ok=True)
         self.loggers: list[Logger] = []
@@ -94,7 +102,8 @@ class RunLogger:
             logger.log_hparams(hparams)
         self._events = (run_dir / "events.jsonl").open("a")
         self._bar: Any = None
-        self._t0 = time.monotonic()
+        t0 = time.monotonic()
+        self.clock = clock or (lambda: time.monotonic() - t0)
 
     def _make(self, backend: str, name: str, hparams: dict[str, Any]) -> Logger:
         kwargs: dict[str, Any] = {}
@@ -122,7 +131,7 @@ class RunLogger:
         record = {
             "event": kind,
             "agent_steps": step,
-            "wall_s": round(time.monotonic() - self._t0, 3),
+            "wall_s": round(self.clock(), 3),
             **fields,
         }
         self._events.write(json.dumps(record) + "\n")

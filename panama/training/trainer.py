@@ -32,11 +32,12 @@ from panama.training.config import TrainConfig, flat_hparams
 from panama.training.curriculum import greedy_evaluation, stage_env_config
 from panama.training.learner import Learner
 from panama.training.pretraining import pretrain, store_demonstrations
-from panama.training.resume import CheckpointClock, resume_run, run_payload
+from panama.training.resume import CheckpointClock, read_resume, resume_run, run_payload
 from panama.training.run_logger import RunLogger, git_revision
 from panama.training.run_state import EpisodeStats, StopSignals, TrainState, resolve_device
 from panama.training.stage_setup import (
     StageEnvs,
+    check_run,
     make_stage_buffer,
     make_stage_collector,
     make_stage_envs,
@@ -51,6 +52,9 @@ class Trainer:
 
     def __init__(self, cfg: TrainConfig, run_dir: Path | str, resolved_yaml: str = "") -> None:
         self.cfg, self.run_dir = cfg, Path(run_dir)
+        check_run(cfg)  # every stage's env, here and before any worker exists
+        # a resume is checked before the run dir is touched: a refused one changes nothing there
+        self._resume = read_resume(cfg.resume, cfg) if cfg.resume else None
         timeit.erase()
         random.seed(cfg.seed)
         np.random.seed(cfg.seed)
@@ -68,7 +72,7 @@ class Trainer:
         (self.run_dir / "git_revision.txt").write_text(git_revision() + "\n")
         if resolved_yaml:
             (self.run_dir / "config.yaml").write_text(resolved_yaml)
-        self.logger = RunLogger(cfg.logger, self.run_dir, flat_hparams(cfg), cfg.name)
+        self.logger = RunLogger(cfg.logger, self.run_dir, flat_hparams(cfg), cfg.name, self._wall)
         # per-stage pieces
         self.rb: Any = None
         self.beta: Any = None
@@ -78,9 +82,9 @@ class Trainer:
         self.episodes = EpisodeStats(cfg.logger.episode_window)
         self.stop = StopSignals()
         self.checkpoint_clock = CheckpointClock(cfg.checkpoint)
-        self._t_start = time.monotonic()
-        if cfg.resume:
-            self.restore(cfg.resume)
+        self._t_start = time.monotonic()  # run wall time = state.wall_s (resumed) + since then
+        if self._resume is not None:
+            self.restore()
 
     # ------------------------------------------------------------------------- the loop
     def train_iteration(self, batch: TensorDictBase) -> dict[str, float]:
@@ -321,7 +325,7 @@ class Trainer:
 
     def _log_train(self, metrics: dict[str, float], recent: float) -> None:
         s, episode = self.state, self.episodes.flush()
-        wall = time.monotonic() - self._t_start
+        wall = self._wall()
         times = timeit.todict(percall=False, prefix="time")
         self.logger.scalars(
             metrics
@@ -368,15 +372,19 @@ class Trainer:
         self.checkpoint_clock.mark(self.state.agent_steps)
         return out
 
-    def restore(self, path: str | Path) -> None:
-        """Continue from a checkpoint: weights, optimizer, schedules, counters, stage, RNG."""
-        self.state, self._beta_state = resume_run(path, self.learner)
+    def restore(self) -> None:
+        """Continue from the checked checkpoint: weights, optimizer, schedules, counters, stage,
+        RNG (``panama.training.resume``)."""
+        assert self._resume is not None
+        self.state, self._beta_state = resume_run(self._resume, self.learner)
+        for note in self._resume.notes:
+            log.warning("resume: %s", note)
         self.env_cfg = stage_env_config(self.cfg.env, self.cfg.curriculum.stages[self.state.stage])
         self.checkpoint_clock.mark(self.state.agent_steps)
         self.logger.event(
             "resumed",
             self.state.agent_steps,
-            source=str(path),
+            source=str(self._resume.file),
             stage=self.state.stage,
             updates=self.state.updates,
         )
