@@ -87,6 +87,10 @@ class EvalConfig:
         animations: number of GIF animations (first instances, first seed, one per policy).
         animation_max_frames: longest GIF (later steps are subsampled).
         out_dir: where results go; ``None`` = the current directory (Hydra's run dir).
+        resume: the run dir of an interrupted evaluation: its finished jobs (journaled under
+            ``partial/`` as they finished) are kept and only the others run; the complete
+            results go to ``out_dir`` (which may be that same dir). Jobs count as the same
+            when policy, settings and instance are.
     """
 
     policy: str | None = None
@@ -111,6 +115,7 @@ class EvalConfig:
     animations: int = 1
     animation_max_frames: int = 200
     out_dir: str | None = None
+    resume: str | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.instances, dict):
@@ -142,6 +147,7 @@ class EvalConfig:
         if self.scenario_limit is not None and self.scenario_limit < 1:
             raise ValueError(f"scenario_limit must be >= 1 or null, got {self.scenario_limit}")
         require_number("time_limit_s", self.time_limit_s, positive=True)
+        self.resume = str(self.resume) if self.resume else None
 
     @property
     def family(self) -> str | None:

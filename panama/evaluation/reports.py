@@ -28,17 +28,19 @@ from panama.viz.plots import plot_results
 log = logging.getLogger(__name__)
 
 
+def row_record(row: ResultRow) -> dict[str, object]:
+    """A row as CSV cells (NaN -> empty)."""
+    return {
+        k: ("" if isinstance(v, float) and math.isnan(v) else v) for k, v in row.as_dict().items()
+    }
+
+
 def write_csv(rows: Iterable[ResultRow], file: Path) -> Path:
     with open(file, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=ResultRow.columns())
         writer.writeheader()
         for row in rows:
-            writer.writerow(
-                {
-                    k: ("" if isinstance(v, float) and math.isnan(v) else v)
-                    for k, v in row.as_dict().items()
-                }
-            )
+            writer.writerow(row_record(row))
     return file
 
 
@@ -52,15 +54,19 @@ def _parse(value: str, kind: type) -> object:
     return value
 
 
+_TYPES = {"bool": bool, "int": int, "float": float, "str": str}
+_KINDS = {name: _TYPES.get(str(ann), str) for name, ann in ResultRow.__annotations__.items()}
+
+
+def row_from_record(rec: dict[str, str]) -> ResultRow:
+    """A ``results.csv`` record back as a row (types restored, empty cells -> NaN)."""
+    return ResultRow(**{k: _parse(v, _KINDS[k]) for k, v in rec.items()})  # type: ignore[arg-type]
+
+
 def read_csv(file: Path) -> list[ResultRow]:
     """Read ``results.csv`` back into rows (types restored, empty cells -> NaN)."""
-    types = {"bool": bool, "int": int, "float": float, "str": str}
-    kinds = {name: types.get(str(ann), str) for name, ann in ResultRow.__annotations__.items()}
     with open(file, newline="") as fh:
-        return [
-            ResultRow(**{k: _parse(v, kinds[k]) for k, v in rec.items()})  # type: ignore[arg-type]
-            for rec in csv.DictReader(fh)
-        ]
+        return [row_from_record(rec) for rec in csv.DictReader(fh)]
 
 
 @dataclass(frozen=True)
@@ -174,4 +180,13 @@ def write_outputs(run: EvalRun, cfg: EvalConfig, out_dir: Path, *, verdict: str)
     return files
 
 
-__all__ = ["SummaryRow", "read_csv", "summarize", "summary_markdown", "write_csv", "write_outputs"]
+__all__ = [
+    "SummaryRow",
+    "read_csv",
+    "row_from_record",
+    "row_record",
+    "summarize",
+    "summary_markdown",
+    "write_csv",
+    "write_outputs",
+]

@@ -1,50 +1,39 @@
-"""Run policies on instances: picklable jobs, optional spawned workers, checked result rows.
+"""Run an evaluation: instances, checked policies, jobs (``panama.evaluation.jobs``) in
+optional worker processes, results journaled as they finish, reports.
 
 ``run_evaluation(cfg, out_dir)`` is the library entry behind ``python -m panama.evaluate``:
-instances -> jobs -> (workers) -> rows + solutions -> CSV, summary, paths, plots, animations.
+instances -> policies checked (every checkpoint loaded once) -> jobs -> (workers) -> rows +
+solutions, journaled as each job finishes (``panama.evaluation.journal``) -> CSV, summary,
+paths, plots, animations. A job whose worker dies becomes error rows and the run goes on
+(``panama.evaluation.pool``); ``resume=<dir>`` continues an interrupted run.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import logging
-import multiprocessing as mp
-import os
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 from pathlib import Path
-
-import numpy as np
 
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.instances import Instance, generated_instances, scenario_instances
-from panama.evaluation.links import link_stats
-from panama.evaluation.metrics import LOWER_BOUND_POLICIES, make_row
-from panama.evaluation.policies import POLICY_RUNNERS, resolve_policies
+from panama.evaluation.jobs import (
+    Job,
+    JobResult,
+    failed_job,
+    job_digest,
+    make_jobs,
+    outcome_to_row,
+    run_job,
+)
+from panama.evaluation.journal import Finished, Journal
+from panama.evaluation.metrics import LOWER_BOUND_POLICIES
+from panama.evaluation.policies import resolve_policies
+from panama.evaluation.pool import run_in_pool
 from panama.evaluation.reports import write_outputs
-from panama.evaluation.types import EvalRun, LinkStats, Outcome, PolicySpec, ResultRow, Settings
+from panama.evaluation.types import EvalRun, PolicySpec, ResultRow
 from panama.mapf.types import SavedSolution
-from panama.planning import UNREACHABLE, distance_fields
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class Job:
-    """One unit of work for a worker: a policy on one instance (planners) or a batch (env)."""
-
-    index: int
-    policy: PolicySpec
-    instances: tuple[Instance, ...]
-    settings: Settings
-    link_metrics: bool = True
-
-
-@dataclass
-class JobResult:
-    index: int
-    rows: list[ResultRow]
-    solutions: list[SavedSolution]
 
 
 def build_instances(cfg: EvalConfig) -> list[Instance]:
@@ -67,134 +56,52 @@ def build_instances(cfg: EvalConfig) -> list[Instance]:
     return found
 
 
-def _batches(instances: Sequence[Instance], size: int) -> Iterator[tuple[Instance, ...]]:
-    """Same-map (by content), same-N groups of at most ``size`` instances (one env per batch)."""
-    groups: dict[tuple[str, int], list[Instance]] = {}
-    for inst in instances:
-        groups.setdefault((inst.grid().content_hash, inst.num_agents), []).append(inst)
-    for group in groups.values():
-        for k in range(0, len(group), size):
-            yield tuple(group[k : k + size])
-
-
-def make_jobs(
-    cfg: EvalConfig, instances: Sequence[Instance], policies: Sequence[PolicySpec]
-) -> list[Job]:
-    """network x seed x policy x instance (batched for env-based policies)."""
-    jobs: list[Job] = []
-    for network in cfg.network:
-        for seed in cfg.seeds:
-            settings = Settings(
-                cfg.max_steps, float(cfg.time_limit_s), seed, network, cfg.wireless_seed, cfg.device
-            )
-            for spec in policies:
-                chunks = (
-                    _batches(instances, cfg.rollout_batch)
-                    if spec.batched
-                    else ((inst,) for inst in instances)
-                )
-                for chunk in chunks:
-                    jobs.append(Job(len(jobs), spec, chunk, settings, cfg.link_metrics))
-    return jobs
-
-
-def _soc_lower_bound(inst: Instance) -> int:
-    fields = distance_fields(inst.grid(), inst.goals)  # (N, H, W) int32
-    d = fields[np.arange(inst.num_agents), inst.starts[:, 0], inst.starts[:, 1]]
-    return int(np.where(d == UNREACHABLE, 0, d).sum())
-
-
-def outcome_to_row(
-    inst: Instance,
-    spec: PolicySpec,
-    settings: Settings,
-    outcome: Outcome,
+def run_jobs(
+    jobs: Sequence[Job],
     *,
-    link_metrics: bool = True,
-) -> tuple[ResultRow, SavedSolution]:
-    """The validation path every solution goes through: check, measure, name it."""
-    grid = inst.grid()
-    paths = np.asarray(outcome.paths, dtype=np.int64)
-    links = (
-        link_stats(grid, paths, settings.wireless_seed, inst.goals) if link_metrics else LinkStats()
-    )
-    identity = {
-        "map": inst.map_name,
-        "scenario": inst.scenario,
-        "agents": inst.num_agents,
-        "policy": spec.name,
-        "network": settings.network,
-        "seed": settings.seed,
-        "instance": inst.key,
-    }
-    row = make_row(
-        grid=grid,
-        starts=inst.starts,
-        goals=inst.goals,
-        paths=paths,
-        identity=identity,
-        wall_s=outcome.wall_s,
-        first_solution_s=outcome.first_solution_s,
-        max_steps=settings.max_steps,
-        soc_lower_bound=_soc_lower_bound(inst),
-        links=links,
-        error=outcome.error,
-    )
-    meta = {
-        "map": inst.map_name,
-        "map_source": inst.map_source,
-        "map_seed": inst.map_seed,
-        "map_hash": grid.content_hash,
-        "scenario": inst.scenario,
-        "agents": inst.num_agents,
-        "policy": spec.name,
-        "network": settings.network,
-        "seed": settings.seed,
-        "solved": row.solved,
-        "valid": row.valid,
-        "instance": inst.key,
-    }
-    return row, SavedSolution(meta, paths, inst.starts, inst.goals)
+    workers: int = 0,
+    progress: bool = True,
+    on_result: Callable[[JobResult], None] | None = None,
+    job_fn: Callable[[Job], JobResult] | None = None,
+    start_method: str = "spawn",
+) -> list[JobResult]:
+    """Run ``jobs`` (``workers`` > 1: a process pool) with a tqdm bar over instances.
 
-
-def run_job(job: Job) -> JobResult:
-    """Run one job (in this process or a worker): policy -> outcomes -> checked rows."""
-    outcomes = POLICY_RUNNERS[job.policy.kind](job.policy, job.instances, job.settings)
-    rows, sols = [], []
-    for inst, outcome in zip(job.instances, outcomes, strict=True):
-        row, sol = outcome_to_row(
-            inst, job.policy, job.settings, outcome, link_metrics=job.link_metrics
-        )
-        rows.append(row)
-        sols.append(sol)
-    return JobResult(job.index, rows, sols)
-
-
-def _init_worker() -> None:
-    # One thread per worker process: the workers are the parallelism (torch reads this at import).
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    logging.basicConfig(level=logging.WARNING)
-
-
-def run_jobs(jobs: Sequence[Job], *, workers: int = 0, progress: bool = True) -> list[JobResult]:
-    """Run ``jobs`` (``workers`` > 1: a spawned process pool) with a tqdm bar over instances."""
+    Every job yields a result, in job order: a job that raises, or whose worker dies, gets
+    error rows naming the reason (:func:`failed_job`) and the others go on. ``on_result`` sees
+    each result as it arrives (completion order); ``job_fn`` replaces :func:`run_job` (it must
+    pickle for workers).
+    """
     from tqdm.auto import tqdm
 
+    job_fn = job_fn or run_job
     total = sum(len(j.instances) for j in jobs)
     bar = tqdm(total=total, unit="inst", desc="evaluate", disable=not progress)
     results: list[JobResult] = []
+
+    def deliver(job: Job, result: JobResult) -> None:
+        results.append(result)
+        if on_result is not None:
+            on_result(result)
+        bar.update(len(job.instances))
+
+    def fail(job: Job, reason: str) -> None:
+        deliver(job, failed_job(job, reason))
+
     try:
         if workers <= 1:
             for job in jobs:
-                results.append(run_job(job))
-                bar.update(len(job.instances))
+                try:
+                    result = job_fn(job)
+                except Exception as exc:  # one broken job is not a broken evaluation
+                    fail(job, f"job failed: {type(exc).__name__}: {exc}")
+                else:
+                    deliver(job, result)
         else:
-            ctx = mp.get_context("spawn")
-            with cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker) as pool:
-                futures = {pool.submit(run_job, job): job for job in jobs}
-                for fut in cf.as_completed(futures):
-                    results.append(fut.result())
-                    bar.update(len(futures[fut].instances))
+            run_in_pool(
+                jobs, job_fn, workers=workers, on_done=deliver, on_failed=fail,
+                start_method=start_method,
+            )
     finally:
         bar.close()
     return sorted(results, key=lambda r: r.index)
@@ -232,22 +139,80 @@ def collect(results: Sequence[JobResult]) -> tuple[list[ResultRow], list[SavedSo
     return rows, sols
 
 
+def check_policies(policies: Sequence[PolicySpec], device: str = "cpu") -> None:
+    """Load every checkpoint policy once, before the first job: a bad file ends the run here,
+    with its name, instead of failing its jobs after hours of others."""
+    for spec in policies:
+        if spec.kind not in ("checkpoint", "shielded"):
+            continue
+        from panama.evaluation.rollout import load_policy_checkpoint  # torch only when needed
+
+        try:
+            load_policy_checkpoint(spec.target, device)
+        except Exception as exc:
+            raise ValueError(
+                f"policy {spec.name!r} ({spec.target}) cannot be loaded: {exc}"
+            ) from exc
+
+
+def _resumed(cfg: EvalConfig, out_dir: Path) -> Finished:
+    """The finished jobs of ``cfg.resume``'s run dir (empty without ``resume``)."""
+    if not cfg.resume:
+        return {}
+    journal = Journal(Path(cfg.resume).expanduser())
+    if not journal.exists:
+        raise FileNotFoundError(
+            f"resume={cfg.resume}: no {journal.csv.relative_to(journal.dir.parent)} there "
+            "(not an evaluation run dir, or one from before results were journaled)"
+        )
+    return journal.finished()
+
+
 def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
-    """Evaluate ``cfg.policies`` and write every output under ``out_dir``."""
+    """Evaluate ``cfg.policies`` and write every output under ``out_dir``.
+
+    Results are journaled under ``out_dir/partial`` as jobs finish; with ``cfg.resume`` the
+    finished jobs of that run dir are taken as they are (and copied into this run's journal
+    when ``out_dir`` is another dir) and only the others run.
+    """
+    out_dir = Path(out_dir)
     instances = build_instances(cfg)
     policies = resolve_policies(cfg.policies)
+    check_policies(policies, cfg.device)
     jobs = make_jobs(cfg, instances, policies)
+    digests = [job_digest(job) for job in jobs]
+    finished = _resumed(cfg, out_dir)
+    journal = Journal(out_dir)
+    same_dir = cfg.resume is not None and Path(cfg.resume).expanduser().resolve() == (
+        out_dir.resolve()
+    )
+    journal.start(keep=same_dir)
+    done: list[JobResult] = []
+    for job, digest in zip(jobs, digests, strict=True):
+        if digest in finished:
+            rows, sols = finished[digest]
+            done.append(JobResult(job.index, rows, sols))
+            if not same_dir:
+                journal.record(digest, rows, sols)
+    todo = [job for job, digest in zip(jobs, digests, strict=True) if digest not in finished]
     log.info(
-        "%d instances x %d policies x %d seeds x %d network settings = %d jobs",
+        "%d instances x %d policies x %d seeds x %d network settings = %d jobs%s",
         len(instances),
         len(policies),
         len(cfg.seeds),
         len(cfg.network),
         len(jobs),
+        f" ({len(done)} finished in {cfg.resume})" if cfg.resume else "",
     )
-    rows, sols = collect(run_jobs(jobs, workers=cfg.workers, progress=cfg.progress))
+
+    def record(result: JobResult) -> None:
+        if not result.retry:
+            journal.record(digests[result.index], result.rows, result.solutions)
+
+    ran = run_jobs(todo, workers=cfg.workers, progress=cfg.progress, on_result=record)
+    rows, sols = collect(sorted(done + ran, key=lambda r: r.index))
     run = EvalRun(rows, sols)
-    run.files = write_outputs(run, cfg, Path(out_dir), verdict=report_invalid(rows))
+    run.files = write_outputs(run, cfg, out_dir, verdict=report_invalid(rows))
     return run
 
 
@@ -255,7 +220,10 @@ __all__ = [
     "Job",
     "JobResult",
     "build_instances",
+    "check_policies",
     "collect",
+    "failed_job",
+    "job_digest",
     "make_jobs",
     "outcome_to_row",
     "report_invalid",
