@@ -51,7 +51,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             do_extract=not args.no_extract,
             timeout_s=args.timeout,
         )
-    except (DownloadError, ValueError) as exc:
+    except (DownloadError, ValueError, OSError) as exc:  # OSError: an unwritable --dest
         print(f"error: {exc}", file=sys.stderr)
         return 1
     for key, path in out.items():

@@ -134,21 +134,46 @@ def download(
     return dest
 
 
-def verify_or_record(path: Path, manifest: Path, *, url: str = "") -> str:
+def quarantine(path: Path) -> Path:
+    """Rename ``path`` to ``*.corrupt`` (a rerun downloads it again); returns the new path."""
+    bad = path.with_name(path.name + ".corrupt")
+    shutil.move(path, bad)
+    return bad
+
+
+def verify_or_record(
+    path: Path,
+    manifest: Path,
+    *,
+    url: str = "",
+    check: Callable[[Path], None] | None = None,
+) -> str:
     """Check ``path`` against ``manifest``, or add its digest when the manifest has no entry.
 
-    Returns the digest. Raises ChecksumError on a mismatch (the file is renamed ``*.corrupt``
-    so a rerun downloads it again).
+    ``check`` (e.g. "is a readable zip") runs before a new digest is recorded: a file that
+    fails it is quarantined and its digest never enters the manifest, where it would make the
+    broken file the one every later download is verified against.
+
+    Returns the digest. Raises ChecksumError on a mismatch and DownloadError when ``check``
+    fails (the file is renamed ``*.corrupt`` in both cases, so a rerun downloads it again).
     """
     entries = read_manifest(manifest)
     digest = sha256_file(path)
     expected = entries.get(path.name)
     if expected is None:
+        if check is not None:
+            try:
+                check(path)
+            except DownloadError as exc:
+                bad = quarantine(path)
+                raise DownloadError(
+                    f"{exc}{f' (from {url})' if url else ''}; moved to {bad.name}, its checksum "
+                    f"was not recorded: run again to download it afresh"
+                ) from exc
         entries[path.name] = digest
         write_manifest(manifest, entries)
     elif expected != digest:
-        bad = path.with_name(path.name + ".corrupt")
-        shutil.move(path, bad)
+        bad = quarantine(path)
         raise ChecksumError(
             f"checksum mismatch for {path.name}{f' from {url}' if url else ''}: expected "
             f"{expected}, got {digest} (moved to {bad.name}; delete the manifest entry in "

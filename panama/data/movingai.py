@@ -73,6 +73,17 @@ def extract(archive: Path, target: Path) -> int:
     return len(members)
 
 
+def check_zip(archive: Path) -> None:
+    """Raise DownloadError unless ``archive`` is a zip whose members all read back intact."""
+    try:
+        with zipfile.ZipFile(archive) as zf:
+            bad = zf.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise DownloadError(f"{archive} is not a valid zip archive ({exc})") from exc
+    if bad is not None:
+        raise DownloadError(f"{archive} is a damaged zip archive (member {bad!r} fails its CRC)")
+
+
 def download_movingai(
     dest: str | Path,
     *,
@@ -104,7 +115,12 @@ def download_movingai(
     if unknown:
         raise ValueError(f"unknown archive(s) {unknown}; choose from {sorted(MOVINGAI_ARCHIVES)}")
     dest = Path(dest)
-    (dest / "archives").mkdir(parents=True, exist_ok=True)
+    if dest.exists() and not dest.is_dir():
+        raise DownloadError(f"--dest {dest} is a file; give a folder (it is created if missing)")
+    try:
+        (dest / "archives").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DownloadError(f"cannot create {dest / 'archives'}: {exc.strerror}") from exc
     manifest_path = Path(manifest) if manifest is not None else dest / MANIFEST_NAME
     out: dict[str, Path] = {}
     for key in which:
@@ -116,7 +132,7 @@ def download_movingai(
         else:
             log.info("downloading %s", url)
             download(url, local, timeout_s=timeout_s, progress=progress)
-        verify_or_record(local, manifest_path, url=url)
+        verify_or_record(local, manifest_path, url=url, check=check_zip)
         if do_extract:
             n = extract(local, dest / archive.subdir)
             log.info("extracted %d files into %s", n, dest / archive.subdir)

@@ -146,3 +146,28 @@ def test_offline_error_names_url_and_cause(tmp_path: Path, capsys: pytest.Captur
 def test_http_error_is_reported(server: _Server, tmp_path: Path):
     with pytest.raises(DownloadError, match=r"missing\.zip: HTTP 404"):
         download(server.url + "/missing.zip", tmp_path / "missing.zip")
+
+
+def test_corrupt_archive_is_not_recorded(
+    server: _Server, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+):
+    """An archive that is no zip (an HTML error page served with 200) must not become the
+    reference checksum every later download is verified against."""
+    monkeypatch.setitem(ARCHIVES, "mapf-map.zip", b"<html>rate limited</html>")
+    with pytest.raises(DownloadError, match=r"mapf-map\.zip is not a valid zip"):
+        download_movingai(tmp_path, base_url=server.url, which=("maps",))
+    assert "mapf-map.zip" not in read_manifest(tmp_path / "SHA256SUMS")
+    assert (tmp_path / "archives" / "mapf-map.zip.corrupt").is_file()
+    assert not (tmp_path / "archives" / "mapf-map.zip").exists()
+    monkeypatch.undo()  # the server has the real archive again: a rerun just works
+    download_movingai(tmp_path, base_url=server.url, which=("maps",))
+    assert (tmp_path / "maps" / "tiny.map").read_text() == MAP
+
+
+def test_dest_that_is_a_file_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture):
+    dest = tmp_path / "not-a-folder"
+    dest.write_text("x")
+    rc = cli_main(["download", "movingai", "--dest", str(dest), "--only", "maps"])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert f"--dest {dest} is a file" in err and "Traceback" not in err
