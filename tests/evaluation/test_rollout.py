@@ -92,7 +92,8 @@ def test_checkpoint_policy_through_the_runner(tmp_path: Path, monkeypatch: pytes
     )
     run = run_evaluation(cfg, tmp_path / "out")
     greedy = [r for r in run.rows if r.policy == "greedy"]
-    assert len(greedy) == 3 and calls == [str(ckpt.resolve())] * 2  # batches of 2 + 1
+    # loaded once to check it before the first job, then once per batch (2 + 1 instances)
+    assert len(greedy) == 3 and calls == [str(ckpt.resolve())] * 3
     assert all(r.valid for r in run.rows)
     assert all(r.makespan >= 1 for r in greedy if r.solved)
     assert any(r.solved for r in greedy)
