@@ -39,6 +39,7 @@ from panama.env.reward import (
 from panama.env.seeding import resolve_seed
 from panama.env.types import EnvState, StepResult
 from panama.maps import GridMap
+from panama.utils.validate import require_batch_size
 
 # Reset outputs that are functions of the state alone (valid for every env after a reset).
 _STATE_OBSERVATIONS = (keys.SPATIAL, keys.VECTOR)
@@ -106,6 +107,7 @@ class PanamaEnv(EnvBase):
                  reward_fn: RewardFunction | None = None,
                  action_encoding: str = "index") -> None:
         cfg = EnvConfig() if cfg is None else cfg
+        batch_size = require_batch_size("PanamaEnv batch_size", batch_size)
         if action_encoding not in ACTION_ENCODINGS:
             raise ValueError(f"action_encoding must be one of {ACTION_ENCODINGS}, got "
                              f"{action_encoding!r}")
