@@ -15,10 +15,15 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.data import Categorical, Composite, OneHot
+from torchrl.data import Categorical, Composite
 from torchrl.envs import EnvBase
 
 from panama import keys
+from panama.env.actions import (
+    action_indices,
+    action_leaf_spec,
+    check_encoding,
+)
 from panama.env.backends import StepBackend, make_backend
 from panama.env.config import EnvConfig
 from panama.env.conflicts import move_table
@@ -52,9 +57,6 @@ _POOL_FIELDS = ("map", "map_pool_size", "swap_fraction", "uniform_fraction", "sc
 _OBS, _SPATIAL, _VECTOR = (keys.leaf(k) for k in (keys.OBSERVATION, keys.SPATIAL, keys.VECTOR))
 _TERMS, _INFO, _REWARD, _ACTION = (keys.leaf(k) for k in (keys.REWARD_TERMS, keys.INFO,
                                                            keys.REWARD, keys.ACTION))
-NUM_ACTIONS = 5  # stay, up, down, left, right
-# How ("agents", "action") is written: indices (*B, N) or one-hot vectors (*B, N, 5)
-ACTION_ENCODINGS = ("index", "one_hot")
 
 
 class PanamaEnv(EnvBase):
@@ -108,10 +110,7 @@ class PanamaEnv(EnvBase):
                  action_encoding: str = "index") -> None:
         cfg = EnvConfig() if cfg is None else cfg
         batch_size = require_batch_size("PanamaEnv batch_size", batch_size)
-        if action_encoding not in ACTION_ENCODINGS:
-            raise ValueError(f"action_encoding must be one of {ACTION_ENCODINGS}, got "
-                             f"{action_encoding!r}")
-        self.action_encoding = action_encoding
+        self.action_encoding = check_encoding(action_encoding)
         super().__init__(device=device, batch_size=torch.Size(batch_size))
         self.step_backend: StepBackend = make_backend(backend, self.device)
         self.reward_fn: RewardFunction = ShapedReward() if reward_fn is None else reward_fn
@@ -214,10 +213,7 @@ class PanamaEnv(EnvBase):
             {keys.AGENTS: Composite(agents, shape=lead, device=dev),
              keys.EPISODE: episode_spec(bs, net, dev)},
             shape=bs, device=dev)
-        action: Categorical | OneHot = (
-            Categorical(NUM_ACTIONS, shape=lead, dtype=torch.int64, device=dev)
-            if self.action_encoding == "index"
-            else OneHot(NUM_ACTIONS, shape=(*lead, NUM_ACTIONS), device=dev))
+        action = action_leaf_spec(self.action_encoding, lead, dev)
         self.action_spec = Composite(
             {keys.AGENTS: Composite({_ACTION: action}, shape=lead, device=dev)},
             shape=bs, device=dev)
@@ -341,7 +337,8 @@ class PanamaEnv(EnvBase):
     # ---------------------------------------------------------------------------------- step
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         s = self.state
-        action = self._action_indices(tensordict.get(keys.ACTION))
+        action = action_indices(tensordict.get(keys.ACTION), self.action_encoding, self._nb,
+                                self.num_agents, tuple(self.batch_size))
         result = self.step_backend.step(s, action, self.reward_fn, self._weights)
         if result.link is not None:
             sinr_db, blackout = result.link[1], result.link[3]  # (B, N)
@@ -349,36 +346,6 @@ class PanamaEnv(EnvBase):
             s.sinr_min = torch.minimum(s.sinr_min, sinr_db.amin(-1))
             s.blackout_steps = s.blackout_steps + blackout.sum(-1)
         return self._output(step=result)
-
-    def _action_indices(self, action: torch.Tensor) -> torch.Tensor:
-        """(B, N) int64 indices from an action of the spec's encoding; a ValueError naming the
-        spec for any other shape (a one-hot action on the index spec, or the reverse)."""
-        b, n = self._nb, self.num_agents
-        one_hot = self.action_encoding == "one_hot"
-        # any layout of B*N indices is read (as before one-hot support); one-hot needs a last
-        # dim of 5
-        if action.numel() != b * n * (NUM_ACTIONS if one_hot else 1) or (
-                one_hot and action.shape[-1] != NUM_ACTIONS):
-            raise ValueError(self._action_shape_error(tuple(action.shape)))
-        if one_hot:
-            action = (action if action.is_floating_point() else action.to(torch.uint8)).argmax(-1)
-        action = action.reshape(b, n)
-        return action if action.dtype == torch.int64 else action.to(torch.int64)
-
-    def _action_shape_error(self, got: tuple[int, ...]) -> str:
-        lead = (*self.batch_size, self.num_agents)
-        if self.action_encoding == "index":
-            spec, expected = "Categorical(5) (int64 indices)", lead
-            hint = ("; one-hot actions (e.g. from a OneHotCategorical policy) need "
-                    "PanamaEnv(..., action_encoding='one_hot'), whose action spec is OneHot(5)"
-                    if got[-1:] == (NUM_ACTIONS,) else "")
-        else:
-            spec, expected = "OneHot(5)", (*lead, NUM_ACTIONS)
-            hint = ("; index actions need the default action_encoding='index'"
-                    if len(got) == len(lead) else "")
-        return (f"('agents', 'action') has shape {got}, but the action spec is {spec} of shape "
-                f"{expected} (batch_size {tuple(self.batch_size)}, {self.num_agents} agents)"
-                f"{hint}")
 
     def _step_proc_data(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         """Skip TorchRL's generic completion of missing done keys and reward reshapes: _output

@@ -30,8 +30,9 @@ from pettingzoo import ParallelEnv
 from tensordict import TensorDictBase
 
 from panama import keys
+from panama.env.actions import NUM_ACTIONS
 from panama.env.config import EnvConfig
-from panama.env.env import NUM_ACTIONS, PanamaEnv
+from panama.env.env import PanamaEnv
 
 _SPATIAL, _VECTOR = keys.leaf(keys.SPATIAL), keys.leaf(keys.VECTOR)
 
