@@ -29,6 +29,7 @@ from panama.models import (
     make_qvalue_policy,
 )
 from panama.training import Trainer, load_policy
+from panama.training.loss import AlgoConfig
 from panama.training.checkpoint import (
     FORMAT_MARKER_KEY,
     CheckpointError,
@@ -215,7 +216,8 @@ def test_resume_allows_what_resume_allow_changes_names(checkpoint: Path, tmp_pat
                         "curriculum.max_stage_agent_steps=5000",
                         "resume_allow_changes=[algo,curriculum.max_stage_agent_steps]")
     point = read_resume(cfg.resume, cfg)
-    assert point.notes == ["changed on purpose: algo.eps_end: 0.05 -> 0.2",
+    default_eps = AlgoConfig().eps_end  # what the checkpoint's run composed
+    assert point.notes == [f"changed on purpose: algo.eps_end: {default_eps} -> 0.2",
                            "changed on purpose: curriculum.max_stage_agent_steps: 0 -> 5000"]
     # an allowed model change that does not fit the weights: one readable line, not a dump
     cfg = compose_train(*SMOKE, f"resume={checkpoint}", "model.head_hidden=[8]",
