@@ -29,7 +29,6 @@ from panama.models import (
     make_qvalue_policy,
 )
 from panama.training import Trainer, load_policy
-from panama.training.loss import AlgoConfig
 from panama.training.checkpoint import (
     FORMAT_MARKER_KEY,
     CheckpointError,
@@ -39,6 +38,7 @@ from panama.training.checkpoint import (
 from panama.training.collector import CollectorConfig, make_collector
 from panama.training.config import training_env
 from panama.training.config_check import replaced_env_fields
+from panama.training.loss import AlgoConfig
 from panama.training.resume import read_resume
 from panama.training.stage_setup import check_stage_envs
 
