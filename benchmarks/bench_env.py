@@ -107,9 +107,12 @@ class PanamaRun:
 
 
 def bench_pogema(python: Path, path: Path, agents: int, steps: int, repeats: int) -> float:
+    # Without PYTHONPATH: a checkout on it exposes panama's gymnasium entry point, which
+    # pogema's older gymnasium would try to load (and panama needs torch, absent there).
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     out = subprocess.run([str(python), str(POGEMA_PEER), "--map-file", str(path), "--agents",
                           str(agents), "--steps", str(steps), "--repeats", str(repeats)],
-                         check=True, capture_output=True, text=True)
+                         check=True, capture_output=True, text=True, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])["agent_steps_per_s"]
 
 

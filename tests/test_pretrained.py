@@ -97,3 +97,10 @@ def test_each_shipped_policy_solves_a_small_instance(name: str):
         assert not out.error, out.error
         np.testing.assert_array_equal(out.paths[-1], inst.goals)
         assert len(out.paths) - 1 <= 14 + 6  # 14 = the shortest path; a few steps of detour
+
+
+@pytest.mark.parametrize("name", pretrained.available())
+def test_a_shipped_name_wins_over_a_folder_of_that_name(name: str, tmp_path: Path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / name).mkdir()  # e.g. running from a checkout, where ./panama is the package
+    assert find_checkpoint(name) == pretrained.weights_path(name)

@@ -95,7 +95,7 @@ def find_checkpoint(path: str | Path) -> Path:
         return p
     if (p / LAST).is_file():
         return p / LAST
-    if not p.exists() and pretrained.is_pretrained(str(path)):
+    if pretrained.is_pretrained(str(path)):  # a bare name, even if a folder of that name exists
         return pretrained.weights_path(str(path))
     shipped = ", ".join(pretrained.available()) or "none"
     raise FileNotFoundError(
