@@ -59,8 +59,9 @@ algo:
   replay_ratio: 1.0
   warmup_transitions: 10000
   eps_init: 0.3
-  eps_end: 0.05
+  eps_end: 0.01
   eps_anneal_agent_steps: 2000000
+  advantage_alpha: 0.0
 optim:
   name: adamw
   lr: 0.0001
