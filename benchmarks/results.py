@@ -22,6 +22,7 @@ yet are left out and named on the page. Outputs: ``docs/results.md``, ``docs/res
 from __future__ import annotations
 
 import argparse
+import shutil
 import subprocess
 import time
 from pathlib import Path
@@ -110,15 +111,26 @@ def main() -> None:
             policies=policies, scenarios=[str(scen)], map=None, agents=agents,
             scenario_limit=3 if args.quick else None, max_steps=args.max_steps,
             time_limit_s=time_limit, network=network, link_metrics=True, workers=args.workers,
-            animations=1, plots=False, save_paths=False,
+            animations=0, plots=False, save_paths=False,
         )
-        run = run_evaluation(cfg, assets / ("network-on" if network else "network-off"))
+        out = assets / ("network-on" if network else "network-off")
+        run = run_evaluation(cfg, out)
+        shutil.rmtree(out / "partial", ignore_errors=True)  # the journal of a finished run
         rows += run.rows
+        gif_scen = sorted(scen.rglob("warehouse-*-even-1.scen"))[:1]
+        shown = [p for p in policies if p.startswith("panama") and not p.endswith("_cs")]
+        if gif_scen and shown:  # one warehouse episode per learned policy over the SINR map
+            gif_cfg = EvalConfig(
+                policies=shown, scenarios=[str(gif_scen[0])], agents=[agents[0]],
+                max_steps=args.max_steps, time_limit_s=time_limit, network=network,
+                link_metrics=True, animations=1, plots=False, save_paths=False,
+            )
+            run_evaluation(gif_cfg, out / "gif")
+            shutil.rmtree(out / "gif" / "partial", ignore_errors=True)
     minutes = (time.perf_counter() - t0) / 60
     write_csv(rows, assets / "results.csv")
     plots = plot_results(rows, assets)
-    gifs = sorted(p.relative_to(args.out.parent) for p in assets.glob("network-*/animations/*.gif")
-                  if "warehouse" in p.name)
+    gifs = sorted(p.relative_to(args.out.parent) for p in assets.glob("network-*/gif/animations/*.gif"))
     lines = [
         "# Results: PANAMA policies on MovingAI benchmarks",
         "",
