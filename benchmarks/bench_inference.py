@@ -32,8 +32,7 @@ import torch
 from panama.env import PanamaEnv, keys
 from panama.env.conflicts import bumped_targets
 from panama.mapf.cs_pibt import cs_pibt_batch
-from panama.models import QNetConfig, build_qnet
-from panama.training.checkpoint import env_config_from_dict, load_checkpoint, observation_shape
+from panama.training.checkpoint import load_qnet
 from panama.training.precision import cpu_has_native_bf16
 
 SIZES = (8, 16, 32, 64, 128, 256, 512)
@@ -69,11 +68,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
-    payload = load_checkpoint(args.policy)
-    env_cfg = env_config_from_dict(payload["env_config"])
-    qnet = build_qnet(QNetConfig(**payload["model_config"]), observation_shape(env_cfg))
-    qnet.load_state_dict(payload["model"])
-    qnet.eval()
+    qnet, env_cfg = load_qnet(args.policy)
     bf16 = cpu_has_native_bf16()
     print(f"policy {args.policy}: map {env_cfg.map}, view {env_cfg.view_size}, "
           f"{sum(p.numel() for p in qnet.parameters()):,} parameters, torch threads "

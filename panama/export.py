@@ -23,8 +23,7 @@ import torch
 
 from panama.deploy import ACTIONS_KEY, ENV_CONFIG_KEY
 from panama.maps.grid import ACTION_NAMES
-from panama.models import QNetConfig, build_qnet
-from panama.training.checkpoint import env_config_from_dict, load_checkpoint, observation_shape
+from panama.training.checkpoint import load_qnet, observation_shape
 
 MAX_BATCH = 65536
 
@@ -33,12 +32,8 @@ def export_onnx(policy: str | Path, out: str | Path) -> Path:
     """Write the Q-network of ``policy`` (shipped name, checkpoint or run dir) to ``out``."""
     import onnx  # optional dependency: pip install 'panama[deploy]'
 
-    payload = load_checkpoint(policy)
-    env_cfg = env_config_from_dict(payload["env_config"])
+    qnet, env_cfg = load_qnet(policy)
     shape = observation_shape(env_cfg)
-    qnet = build_qnet(QNetConfig(**payload["model_config"]), shape)
-    qnet.load_state_dict(payload["model"])
-    qnet.eval()
     example = (torch.zeros(2, *shape.spatial), torch.zeros(2, shape.vector))
     batch = torch.export.Dim("batch", min=1, max=MAX_BATCH)
     out = Path(out)

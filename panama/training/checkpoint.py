@@ -180,6 +180,18 @@ def load_policy(
         >>> rollout = env.rollout(env_cfg.max_steps, policy)
     """
     payload = load_checkpoint(path)
+    qnet, env_cfg = qnet_from_payload(payload, path)
+    policy = make_qvalue_policy(qnet, qnet_actions(payload)).to(device)
+    return policy.eval(), env_cfg
+
+
+def load_qnet(path: str | Path) -> tuple[torch.nn.Module, EnvConfig]:
+    """The plain Q-network (eval mode, CPU) and its env config, for export and benchmarks."""
+    return qnet_from_payload(load_checkpoint(path), path)
+
+
+def qnet_from_payload(payload: dict[str, Any], path: str | Path) -> tuple[torch.nn.Module, EnvConfig]:
+    """Build the checkpoint's network and load its weights; CheckpointError naming ``path``."""
     try:
         env_cfg = env_config_from_dict(payload["env_config"])
         qnet = build_qnet(QNetConfig(**payload["model_config"]), observation_shape(env_cfg))
@@ -189,8 +201,7 @@ def load_policy(
             f"{find_checkpoint(path)}: the weights do not fit the model and env config the "
             f"checkpoint names ({_first_line(exc)})"
         ) from exc
-    policy = make_qvalue_policy(qnet, qnet_actions(payload)).to(device)
-    return policy.eval(), env_cfg
+    return qnet.eval(), env_cfg
 
 
 def qnet_actions(payload: dict[str, Any]) -> int:
