@@ -29,6 +29,10 @@ class RewardConfig:
         path_conflict: paid when the agent ends on a cell of a higher-priority agent's
             communicated path (the cells marked in its own intentions channel).
         network: times (1 − normalized SINR at the agent's new cell); only with the network on.
+        network_on_goal: whether an agent resting on its goal pays the network term too. The
+            design pays it everywhere; then an agent whose goal lies in a weak cell gains by
+            leaving the goal for a stronger neighbour once the goal bonus is paid, and the
+            episode (all agents on their goals at once) stops ending (docs/training.md).
     """
 
     goal: float = 2.0
@@ -38,6 +42,7 @@ class RewardConfig:
     gamma: float = 0.99
     path_conflict: float = -1.0
     network: float = -0.4
+    network_on_goal: bool = True
 
     def __post_init__(self) -> None:
         for name in ("goal", "time", "collision", "pbrs_beta", "gamma", "path_conflict",
@@ -45,6 +50,7 @@ class RewardConfig:
             require_number(f"RewardConfig.{name}", getattr(self, name))
         require_range("RewardConfig.gamma", self.gamma, 0.0, 1.0, "(]")
         require_number("RewardConfig.pbrs_beta", self.pbrs_beta, nonneg=True)
+        require_bool("RewardConfig.network_on_goal", self.network_on_goal)
 
 
 @dataclass

@@ -165,8 +165,8 @@ def _vector(cell, goal, on_goal, plan, scaled_row, scaled_col, vector):  # pragm
 @numba.njit(cache=True, boundscheck=False, nogil=True)
 def _bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, path_conflicts, blocked,
                  conflict, d_old, d_new, sinr, goal, time, collision, beta, gamma, path_conflict,
-                 network_weight, terms, total, first_out, reached_out, arrival_out, t_out,
-                 collisions_out, path_conflicts_out):  # pragma: no cover - compiled
+                 network_weight, network_on_goal, terms, total, first_out, reached_out,
+                 arrival_out, t_out, collisions_out, path_conflicts_out):  # pragma: no cover - compiled
     b_total, n = on_goal.shape
     reward = terms.shape[1] == b_total  # the shaped reward too (else zero-size terms/total)
     w_goal, w_time, w_coll = np.float32(goal), np.float32(time), np.float32(collision)
@@ -192,7 +192,8 @@ def _bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, path_con
             t2 = w_coll if blocked[b, i] else zero
             t3 = np.float32((np.float64(d_old[b, i]) - np.float64(d_new[b, i]) * gamma) * beta)
             t4 = w_conf if conflict[b, i] else zero
-            t5 = sinr[b, i] * w_net_neg + w_net if network else zero
+            paid = network and (network_on_goal or not g)
+            t5 = sinr[b, i] * w_net_neg + w_net if paid else zero
             terms[0, b, i], terms[1, b, i], terms[2, b, i] = t0, w_time, t2
             terms[3, b, i], terms[4, b, i], terms[5, b, i] = t3, t4, t5
             total[b, i] = t0 + w_time + t2 + t3 + t4 + t5
@@ -239,7 +240,8 @@ def bookkeeping(on_goal: torch.Tensor, on_goal_old: torch.Tensor, reached: torch
                  t.numpy(), collisions.numpy(), path_conflicts.numpy(), blocked.numpy(),
                  conflict.numpy(), d_old.numpy(), d_new.numpy(),
                  _NO_SINR if sinr is None else sinr.numpy(), w.goal, w.time, w.collision,
-                 w.pbrs_beta, w.gamma, w.path_conflict, w.network, terms.numpy(),
+                 w.pbrs_beta, w.gamma, w.path_conflict, w.network, bool(w.network_on_goal),
+                 terms.numpy(),
                  total.numpy(), f[0], f[1], arrival_out.numpy(), c[0], c[1], c[2])
     first, reached_out = flags.unbind(0)
     t_new, coll, conf = counters.unbind(0)

@@ -25,7 +25,8 @@ RewardTerms = tuple[dict[str, torch.Tensor], torch.Tensor]  # {name: (B, N)}, to
 class RewardWeights(NamedTuple):
     """The reward weights one step reads, by name (built from a :class:`RewardConfig`).
 
-    ``network`` is 0 with the network off, so a reward function need not know whether it is on.
+    ``network`` is 0 with the network off, so a reward function need not know whether it is on;
+    ``network_on_goal`` is 1.0 when agents on their goals pay it too, 0.0 when they do not.
     """
 
     goal: float
@@ -35,13 +36,15 @@ class RewardWeights(NamedTuple):
     gamma: float
     path_conflict: float
     network: float
+    network_on_goal: float = 1.0
 
     @classmethod
     def from_config(cls, cfg: RewardConfig, network: bool) -> RewardWeights:
         return cls(goal=float(cfg.goal), time=float(cfg.time), collision=float(cfg.collision),
                    pbrs_beta=float(cfg.pbrs_beta), gamma=float(cfg.gamma),
                    path_conflict=float(cfg.path_conflict),
-                   network=float(cfg.network) if network else 0.0)
+                   network=float(cfg.network) if network else 0.0,
+                   network_on_goal=1.0 if cfg.network_on_goal else 0.0)
 
 
 class RewardFunction(Protocol):
@@ -77,6 +80,8 @@ class ShapedReward:
         torch.mul(events.path_conflict, w.path_conflict, out=conflict)
         if events.sinr_after is not None:
             torch.mul(events.sinr_after, -w.network, out=network).add_(w.network)
+            if not w.network_on_goal:
+                network.masked_fill_(events.on_goal, 0.0)
         else:
             network.zero_()
         total = goal + time + collision + pbrs + conflict + network  # summed in this order

@@ -117,8 +117,8 @@ def test_a_shaped_reward_subclass_is_called_on_every_backend(backend):
         tds = outs
 
 
-@pytest.mark.parametrize("network", [False, True])
-def test_fused_bookkeeping_equals_shaped_reward_bit_for_bit(network):
+@pytest.mark.parametrize(("network", "on_goal_pays"), [(False, True), (True, True), (True, False)])
+def test_fused_bookkeeping_equals_shaped_reward_bit_for_bit(network, on_goal_pays):
     # the compiled backend's one-pass default reward against the torch ShapedReward
     g = torch.Generator().manual_seed(3)
     b, n = 5, 37
@@ -130,7 +130,7 @@ def test_fused_bookkeeping_equals_shaped_reward_bit_for_bit(network):
     t, collisions, conflicts = (torch.randint(0, 9, (b,), generator=g) for _ in range(3))
     sinr = torch.rand(b, n, generator=g) if network else None
     cfg = RewardConfig(goal=1.7, time=-0.013, collision=-0.9, pbrs_beta=0.31, gamma=0.97,
-                       path_conflict=-0.7, network=-0.45)
+                       path_conflict=-0.7, network=-0.45, network_on_goal=on_goal_pays)
     w = RewardWeights.from_config(cfg, network)
     first, reached_new, arrival_new, t_new, coll, conf, terms, total = kernels.bookkeeping(
         on_goal, on_goal_old, reached, arrival, t, collisions, conflicts, blocked, conflict,
@@ -140,6 +140,10 @@ def test_fused_bookkeeping_equals_shaped_reward_bit_for_bit(network):
     assert torch.equal(first, events.first_arrival)
     assert torch.equal(terms, torch.stack(list(ref_terms.values())))
     assert torch.equal(total, ref_total)
+    if network:  # the network term is -0.45 * (1 - sinr), zero on goals unless they pay it
+        expected = (sinr * 0.45 - 0.45) * (on_goal_pays | ~on_goal)
+        assert torch.allclose(terms[5], expected, atol=1e-6)
+        assert (terms[5][on_goal] == 0).all() != on_goal_pays
     assert torch.equal(reached_new, reached | on_goal)
     assert torch.equal(arrival_new, torch.where(on_goal & ~on_goal_old, (t + 1)[:, None], arrival))
     assert torch.equal(t_new, t + 1)
@@ -157,7 +161,14 @@ def test_reward_weights_are_named_and_network_off_zeroes_the_network_weight():
     assert on.goal == 5.0 and on.network == -0.3 and on.gamma == cfg.gamma
     assert off.network == 0.0 and off._replace(network=-0.3) == on
     assert RewardWeights._fields == ("goal", "time", "collision", "pbrs_beta", "gamma",
-                                     "path_conflict", "network")
+                                     "path_conflict", "network", "network_on_goal")
+    assert on.network_on_goal == 1.0
+    assert RewardWeights.from_config(RewardConfig(network_on_goal=False), True).network_on_goal == 0
+
+
+def test_reward_config_rejects_a_non_bool_network_on_goal():
+    with pytest.raises(ValueError, match=r"RewardConfig\.network_on_goal"):
+        RewardConfig(network_on_goal="no")
 
 
 def test_backends_registry_and_env_factory_with_a_reward_fn():
