@@ -43,3 +43,22 @@ OPEN_3X3 = """
 @pytest.fixture()
 def ascii_maps() -> dict[str, str]:
     return {"corridor": CORRIDOR, "pocket": POCKET, "open3": OPEN_3X3}
+
+
+@pytest.fixture(scope="module")
+def ray_cluster():
+    """A private local Ray cluster (2 CPUs, listening on 127.0.0.1 only) for one test module,
+    always shut down after it; tests skip when Ray is not installed. ``RAY_ADDRESS`` is
+    ignored, so no test joins any other cluster."""
+    ray = pytest.importorskip("ray")
+    from panama.utils.ray_runtime import RayConfig, init_kwargs, loopback_only
+
+    saved = os.environ.pop("RAY_ADDRESS", None)
+    loopback_only(ray)
+    ray.init(**init_kwargs(RayConfig(num_cpus=2)))
+    try:
+        yield ray
+    finally:
+        ray.shutdown()
+        if saved is not None:
+            os.environ["RAY_ADDRESS"] = saved

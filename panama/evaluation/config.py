@@ -11,9 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from panama.utils.validate import require_int, require_number, require_range
+from panama.utils.ray_runtime import RayConfig
+from panama.utils.validate import require_in, require_int, require_number, require_range
 
 DEFAULT_FAMILY = "random-32-32-10"
+EXECUTORS = ("local", "ray")
 
 
 def _as_list(value: Any) -> list[Any]:
@@ -78,7 +80,12 @@ class EvalConfig:
             deployment for the map (needs ``panama.wireless``; NaN columns when unavailable).
         wireless_seed: D-Net seed (shadowing) for both the policies' map and the metrics.
         workers: instance-level parallelism; ``0``/``1`` = in this process, ``k`` = k spawned
-            worker processes.
+            worker processes; with ``executor=ray``, the most tasks in flight (0 = the
+            cluster's CPUs).
+        executor: ``local`` (this machine: in process or the ``workers`` pool) or ``ray``
+            (every job a Ray task on the cluster of ``ray``; docs/scaling.md).
+        ray: the Ray cluster of ``executor=ray`` (``ray.address=local`` starts one here,
+            ``auto`` joins the cluster ``ray start`` runs on this machine).
         rollout_batch: learned/random policies run this many same-shape instances in one env.
         device: torch device of learned-policy rollouts.
         progress: show a tqdm progress bar over instances.
@@ -107,6 +114,8 @@ class EvalConfig:
     link_metrics: bool = True
     wireless_seed: int = 0
     workers: int = 0
+    executor: str = "local"
+    ray: RayConfig = field(default_factory=RayConfig)
     rollout_batch: int = 16
     device: str = "cpu"
     progress: bool = True
@@ -120,6 +129,9 @@ class EvalConfig:
     def __post_init__(self) -> None:
         if isinstance(self.instances, dict):
             self.instances = InstancesConfig(**self.instances)
+        if isinstance(self.ray, dict):
+            self.ray = RayConfig(**self.ray)
+        require_in("executor", self.executor, EXECUTORS)
         names = ([self.policy] if self.policy else []) + [str(p) for p in _as_list(self.policies)]
         self.policies = list(dict.fromkeys(names)) or ["pibt"]
         self.policy = None

@@ -10,6 +10,7 @@ paths, plots, animations. A job whose worker dies becomes error rows and the run
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -29,9 +30,11 @@ from panama.evaluation.journal import Finished, Journal
 from panama.evaluation.metrics import LOWER_BOUND_POLICIES
 from panama.evaluation.policies import resolve_policies
 from panama.evaluation.pool import run_in_pool
+from panama.evaluation.ray_pool import run_on_ray
 from panama.evaluation.reports import write_outputs
 from panama.evaluation.types import EvalRun, PolicySpec, ResultRow
 from panama.mapf.types import SavedSolution
+from panama.utils.ray_runtime import ray_runtime
 
 log = logging.getLogger(__name__)
 
@@ -64,8 +67,11 @@ def run_jobs(
     on_result: Callable[[JobResult], None] | None = None,
     job_fn: Callable[[Job], JobResult] | None = None,
     start_method: str = "spawn",
+    executor: str = "local",
 ) -> list[JobResult]:
-    """Run ``jobs`` (``workers`` > 1: a process pool) with a tqdm bar over instances.
+    """Run ``jobs`` with a tqdm bar over instances: ``executor="local"`` in this process
+    (``workers`` <= 1) or a process pool of ``workers``; ``"ray"`` as tasks on the connected
+    Ray cluster, at most ``workers`` at once (0 = its CPUs).
 
     Every job yields a result, in job order: a job that raises, or whose worker dies, gets
     error rows naming the reason (:func:`failed_job`) and the others go on. ``on_result`` sees
@@ -89,7 +95,9 @@ def run_jobs(
         deliver(job, failed_job(job, reason))
 
     try:
-        if workers <= 1:
+        if executor == "ray":
+            run_on_ray(jobs, job_fn, workers=workers, on_done=deliver, on_failed=fail)
+        elif workers <= 1:
             for job in jobs:
                 try:
                     result = job_fn(job)
@@ -168,6 +176,11 @@ def _resumed(cfg: EvalConfig, out_dir: Path) -> Finished:
     return journal.finished()
 
 
+def executor_runtime(cfg: EvalConfig) -> contextlib.AbstractContextManager[object]:
+    """The Ray cluster of ``cfg.ray`` for ``executor=ray``; nothing to open otherwise."""
+    return ray_runtime(cfg.ray) if cfg.executor == "ray" else contextlib.nullcontext()
+
+
 def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
     """Evaluate ``cfg.policies`` and write every output under ``out_dir``.
 
@@ -209,7 +222,9 @@ def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
         if not result.retry:
             journal.record(digests[result.index], result.rows, result.solutions)
 
-    ran = run_jobs(todo, workers=cfg.workers, progress=cfg.progress, on_result=record)
+    with executor_runtime(cfg):
+        ran = run_jobs(todo, workers=cfg.workers, progress=cfg.progress, on_result=record,
+                       executor=cfg.executor)
     rows, sols = collect(sorted(done + ran, key=lambda r: r.index))
     run = EvalRun(rows, sols)
     run.files = write_outputs(run, cfg, out_dir, verdict=report_invalid(rows))

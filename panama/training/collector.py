@@ -10,6 +10,12 @@ memory with the workers and bypass the push entirely.
 Workers die with the learner (``panama.utils.lifeline``: a SIGKILL of the learner leaves no
 orphan), and a collector whose worker fails while starting is taken apart before the error
 goes on, so the run ends with the worker's message instead of hanging at exit.
+
+``kind: ray`` runs the same workers as Ray actors (TorchRL's ``RayCollector``, each actor an
+in-process ``Collector`` over its batched env) on the cluster that ``panama.utils.ray_runtime``
+connected to; the learner stays in this process. Weights travel only when pushed, as above
+(TorchRL's Ray weight-sync scheme, which sends contiguous tensors: the actors' copy and each
+push are made contiguous). Actors end when the collector is shut down or the driver exits.
 """
 
 from __future__ import annotations
@@ -36,7 +42,7 @@ from panama import keys
 from panama.env import EnvConfig, make_env
 from panama.keys import EPISODE_REWARD
 from panama.utils.lifeline import die_with_parent
-from panama.utils.validate import require_in, require_int
+from panama.utils.validate import require_in, require_int, require_number
 
 
 @dataclass
@@ -45,8 +51,9 @@ class CollectorConfig:
 
     Attributes:
         kind: ``async`` (MultiAsyncCollector: workers run ahead while the learner trains),
-            ``sync`` (MultiSyncCollector: one batch gathers every worker's share) or ``single``
-            (in-process Collector, for debugging).
+            ``sync`` (MultiSyncCollector: one batch gathers every worker's share), ``ray``
+            (workers are Ray actors on the cluster of the ``ray`` group, run ahead like
+            ``async``) or ``single`` (in-process Collector, for debugging).
         num_workers: worker processes (ignored by ``single``).
         envs_per_worker: B, episodes each worker's PanamaEnv steps as one batch.
         frames_per_batch: env-steps (B x T) a worker contributes to one batch; a sync batch
@@ -56,7 +63,9 @@ class CollectorConfig:
             over a few cores; 0 leaves torch's default).
         start_method: how worker processes start: ``spawn`` (TorchRL's default, safe with
             CUDA; each worker re-imports torch, several seconds on a busy 2-core box) or
-            ``fork`` (CPU-only learners on Linux; starts in about a second).
+            ``fork`` (CPU-only learners on Linux; starts in about a second). Not used by
+            ``ray`` (Ray starts its own worker processes) or ``single``.
+        ray_cpus_per_worker: CPUs each Ray actor reserves on the cluster (``ray`` only).
     """
 
     kind: str = "async"
@@ -66,6 +75,7 @@ class CollectorConfig:
     weight_sync_interval: int = 1
     worker_threads: int = 1
     start_method: str = "spawn"
+    ray_cpus_per_worker: float = 1.0
 
     def __post_init__(self) -> None:
         require_in("collector.kind", self.kind, sorted(COLLECTORS))
@@ -74,6 +84,7 @@ class CollectorConfig:
         if self.frames_per_batch < self.envs_per_worker:
             raise ValueError("collector.frames_per_batch must be >= collector.envs_per_worker")
         require_in("collector.start_method", self.start_method, ("spawn", "fork", "forkserver"))
+        require_number("collector.ray_cpus_per_worker", self.ray_cpus_per_worker, positive=True)
 
 
 def make_train_env(
@@ -134,9 +145,11 @@ def worker_seeds(
 
 
 def _env_fns(
-    cfg: CollectorConfig, env_cfg: EnvConfig, seeds: list[int]
+    cfg: CollectorConfig, env_cfg: EnvConfig, seeds: list[int], tie_to_parent: bool = True
 ) -> list[Callable[[], EnvBase]]:
-    parent = os.getpid()
+    """One env factory per worker; ``tie_to_parent`` makes each worker die with this process
+    (local worker processes; a Ray actor may run on another machine, and Ray ends it)."""
+    parent = os.getpid() if tie_to_parent else None
     return [
         partial(
             make_train_env,
@@ -205,6 +218,40 @@ def _multi_sync(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseC
     )
 
 
+UNBOUNDED_FRAMES = 2**62  # RayCollector stops at total_frames and has no "forever" value
+
+
+def contiguous_(module: torch.nn.Module) -> torch.nn.Module:
+    """Give every parameter and buffer of ``module`` contiguous storage, in place (the
+    Q-network keeps its conv weights channels-last; TorchRL's Ray weight sync sends and
+    receives contiguous tensors only)."""
+    for t in [*module.parameters(), *module.buffers()]:
+        t.data = t.data.contiguous()
+    return module
+
+
+def _ray(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
+    from torchrl.collectors.distributed import RayCollector
+
+    collector = guarded(
+        RayCollector,
+        _env_fns(cfg, env_cfg, seeds, tie_to_parent=False),
+        contiguous_(actor),
+        frames_per_batch=_frames(cfg),
+        total_frames=UNBOUNDED_FRAMES,
+        num_collectors=len(seeds),
+        sync=False,
+        collector_class="single",
+        remote_configs={"num_cpus": cfg.ray_cpus_per_worker},
+    )
+    try:  # connects the weight-sync scheme now (the actors already hold these weights)
+        collector.update_policy_weights_(TensorDict.from_module(actor).data)
+    except BaseException:
+        dismantle(collector)
+        raise
+    return collector
+
+
 def _single(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
     env = make_train_env(env_cfg, cfg.envs_per_worker, seeds[0])
     return Collector(env, actor, frames_per_batch=_frames(cfg), total_frames=-1)
@@ -213,6 +260,7 @@ def _single(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseColle
 COLLECTORS: dict[str, Callable[..., BaseCollector]] = {
     "async": _multi_async,
     "sync": _multi_sync,
+    "ray": _ray,
     "single": _single,
 }
 
@@ -225,11 +273,12 @@ def make_collector(
 ) -> BaseCollector:
     """A collector running a CPU deep copy of ``actor`` (never the learner's module itself).
 
-    ``seeds`` gives one env seed per worker (``single`` uses the first).
+    ``seeds`` gives one env seed per worker (``single`` uses the first). ``ray`` needs a
+    connected Ray runtime (``panama.utils.ray_runtime``).
     """
     worker_actor = copy.deepcopy(actor).to("cpu")
     count = 1 if cfg.kind == "single" else cfg.num_workers
-    if cfg.kind != "single":  # TorchRL uses the global start method when one is set
+    if cfg.kind in ("async", "sync"):  # TorchRL uses the global start method when one is set
         torch.multiprocessing.set_start_method(cfg.start_method, force=True)
     if len(seeds) < count:
         raise ValueError(f"need {count} seeds, got {len(seeds)}")
@@ -237,8 +286,9 @@ def make_collector(
 
 
 def push_weights(collector: BaseCollector, actor: TensorDictModuleBase) -> None:
-    """Send the learner's current parameters and buffers (eps included) to every worker."""
-    weights = TensorDict.from_module(actor).data.to("cpu")
+    """Send the learner's current parameters and buffers (eps included) to every worker
+    (contiguous copies, which every collector kind accepts; see :func:`contiguous_`)."""
+    weights = TensorDict.from_module(actor).data.to("cpu").apply(torch.Tensor.contiguous)
     collector.update_policy_weights_(weights)
 
 

@@ -21,6 +21,7 @@ from panama.training.curriculum import CurriculumConfig
 from panama.training.demos import DemoConfig
 from panama.training.loss import AlgoConfig, OptimConfig
 from panama.training.run_logger import LoggerConfig
+from panama.utils.ray_runtime import RayConfig
 from panama.utils.validate import require_int
 
 
@@ -53,6 +54,8 @@ class TrainConfig:
             Default: the design's env with ``uniform_fraction=0.5``.
         demos: demonstrations made by the project's planners (DQfD); see
             ``panama.training.demos``.
+        ray: the Ray cluster ``collector=ray`` runs its workers on (``ray.address=local``
+            starts one in this process; ``auto`` joins ``ray start``'s); docs/scaling.md.
     """
 
     seed: int = 0
@@ -72,6 +75,7 @@ class TrainConfig:
     demos: DemoConfig = field(default_factory=DemoConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
+    ray: RayConfig = field(default_factory=RayConfig)
 
     def __post_init__(self) -> None:
         require_int("total_agent_steps", self.total_agent_steps, 0)

@@ -30,6 +30,7 @@ FREE_KEYS = (
     "collector",
     "logger",
     "checkpoint",
+    "ray",
     "env.field_cache_mb",
 )
 # Env fields every curriculum stage sets (panama.training.curriculum.stage_env_config).

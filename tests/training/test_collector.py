@@ -90,6 +90,6 @@ def test_worker_seeds_differ_across_workers_stages_and_generations():
 
 def test_config_validates():
     with pytest.raises(ValueError):
-        CollectorConfig(kind="ray")
+        CollectorConfig(kind="spark")
     with pytest.raises(ValueError):
         CollectorConfig(envs_per_worker=16, frames_per_batch=8)
