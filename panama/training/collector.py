@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import gc
+import inspect
 import math
 import os
 import signal
@@ -189,9 +190,26 @@ def guarded(cls: type[BaseCollector], *args: Any, **kwargs: Any) -> BaseCollecto
 
 
 def dismantle(collector: BaseCollector, timeout_s: float = 5.0) -> None:
-    """Shut down a (possibly half-built) collector: workers, then weight-sync schemes."""
+    """Shut down a (possibly half-built) collector: workers, then weight-sync schemes.
+
+    A Ray collector's actors are killed here and forgotten: left to ``RayCollector.__del__``
+    at interpreter exit, killing them would start a fresh Ray runtime (Ray connects on any
+    call) after ours has shut down.
+    """
+    kwargs: dict[str, Any] = {"timeout": timeout_s}
+    if "raise_on_error" in inspect.signature(collector.shutdown).parameters:
+        kwargs["raise_on_error"] = False
     with contextlib.suppress(Exception):
-        collector.shutdown(timeout=timeout_s, raise_on_error=False)
+        collector.shutdown(**kwargs)
+    actors = getattr(collector, "_remote_collectors", None)
+    if actors:
+        import ray
+
+        if ray.is_initialized():
+            for actor in actors:
+                with contextlib.suppress(Exception):
+                    ray.kill(actor, no_restart=True)
+        actors.clear()
     for scheme in (getattr(collector, "_weight_sync_schemes", None) or {}).values():
         with contextlib.suppress(Exception):
             scheme.shutdown()

@@ -17,11 +17,20 @@ import pytest
 import torch
 
 from panama.env import EnvConfig
-from panama.models import ObservationShape, QNetConfig, build_qnet, make_exploration
-from panama.models import make_qvalue_policy
+from panama.models import (
+    ObservationShape,
+    QNetConfig,
+    build_qnet,
+    make_exploration,
+    make_qvalue_policy,
+)
 from panama.training.checkpoint import load_checkpoint
-from panama.training.collector import CollectorConfig, close_collector, make_collector
-from panama.training.collector import push_weights
+from panama.training.collector import (
+    CollectorConfig,
+    close_collector,
+    make_collector,
+    push_weights,
+)
 
 pytest.importorskip("ray")
 
@@ -43,6 +52,7 @@ def _free_cpus(ray, want: float, timeout_s: float = 20.0) -> float:
 def test_ray_workers_act_on_pushed_weights_only_and_release_their_cpus(ray_cluster):
     policy = make_qvalue_policy(build_qnet(SMALL_NET, ObservationShape()))
     actor, egreedy = make_exploration(policy, eps_init=0.0, eps_end=0.0)
+    egreedy.eps.fill_(0.0)
     head = policy[0].module.q_out
     with torch.no_grad():  # greedy and action 1 always best in the workers' copy
         head.weight.zero_()
@@ -61,6 +71,11 @@ def test_ray_workers_act_on_pushed_weights_only_and_release_their_cpus(ray_clust
         push_weights(col, actor)
         after = [next(it).get(("agents", "action")) for _ in range(4)]
         assert (after[-1] == 3).all()  # each actor picks it up with its next batch
+        egreedy.eps.fill_(1.0)  # epsilon travels the same way: only with a push
+        assert all((next(it).get(("agents", "action")) == 3).all() for _ in range(3))
+        push_weights(col, actor)
+        explored = [next(it).get(("agents", "action")) for _ in range(4)]
+        assert (explored[-1] == 3).float().mean() < 0.6  # uniform: about 1 in 5
     finally:
         close_collector(col)
     assert _free_cpus(ray_cluster, 2.0) == 2.0
@@ -74,13 +89,14 @@ def test_a_failing_ray_worker_env_ends_with_its_message(ray_cluster):
     assert _free_cpus(ray_cluster, 2.0) == 2.0
 
 
-def _session_members(sid: int) -> list[str]:
+def _processes() -> list[tuple[int, str]]:
+    """(session id, command line) of every live process (Linux /proc)."""
     out = []
     for entry in Path("/proc").iterdir():
         if entry.name.isdigit():
             try:
-                if os.getsid(int(entry.name)) == sid:
-                    out.append((entry / "cmdline").read_bytes().replace(b"\0", b" ").decode())
+                cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+                out.append((os.getsid(int(entry.name)), cmd))
             except (OSError, ProcessLookupError):
                 continue
     return out
@@ -110,22 +126,10 @@ def _left_behind(sid: int, ray_tmp: str, timeout_s: float = 20.0) -> list[str]:
     """Processes of the run's session or of its Ray temp dir still alive after it ended."""
     deadline = time.monotonic() + timeout_s
     while True:
-        left = _session_members(sid) + [
-            c for c in _session_members_all() if ray_tmp in c]
+        left = [cmd for s, cmd in _processes() if s == sid or ray_tmp in cmd]
         if not left or time.monotonic() > deadline:
             return left
         time.sleep(0.3)
-
-
-def _session_members_all() -> list[str]:
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                out.append((entry / "cmdline").read_bytes().replace(b"\0", b" ").decode())
-            except OSError:
-                continue
-    return out
 
 
 def test_cli_trains_on_ray_stops_on_ctrl_c_and_resumes(tmp_path: Path):
