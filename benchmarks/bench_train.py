@@ -2,10 +2,13 @@
 
     python benchmarks/bench_train.py                 # ~5 minutes on a 2-core box
     python benchmarks/bench_train.py --seconds 20 --workers 1 2 4
+    python benchmarks/bench_train.py --only collection   # the collector table alone, ~2 minutes
 
 1. Collection: agent-steps/s of MultiAsyncCollector with 1 and 2 workers (and the in-process
    Collector), stage-0 env (random-32-32-10, N=2, B=16 per worker), epsilon-greedy actor with the
-   default Q-network, no learning.
+   default Q-network, no learning; then ``collector=ray`` (TorchRL's RayCollector, the workers
+   as Ray actors on a private local cluster) with the same workers, its ratio to
+   MultiAsyncCollector, and the bytes one batch and one weight push carry.
 2. Learner: learned transitions/s of the previous default (TorchRL DQNLoss + SoftUpdate, fp32,
    batch 64, TD(0)) and of QLoss at batch 64/256/512 in fp32 and bf16 (3-step + margin), side by
    side in interleaved rounds so every case sees the same machine load. Each update is PRB
@@ -68,6 +71,21 @@ def _stage0(cfg: TrainConfig):
 
 
 def bench_collection(kind: str, workers: int, seconds: float, start_method: str) -> float:
+    rate, _, _ = measure_collection(kind, workers, seconds, start_method)
+    return rate
+
+
+def tensor_bytes(td) -> int:
+    """Bytes of every tensor leaf of a TensorDict (what pickling it sends, give or take)."""
+    return sum(t.numel() * t.element_size() for t in td.values(True, True))
+
+
+def measure_collection(
+    kind: str, workers: int, seconds: float, start_method: str
+) -> tuple[float, int, int]:
+    """(agent-steps/s, bytes of one batch, bytes of one weight push)."""
+    from tensordict import TensorDict
+
     cfg = TrainConfig()
     actor, egreedy = make_exploration(_policy(cfg))
     egreedy.eps.fill_(0.5)
@@ -80,8 +98,10 @@ def bench_collection(kind: str, workers: int, seconds: float, start_method: str)
             next(it)
         frames, t0 = 0, time.perf_counter()
         while time.perf_counter() - t0 < seconds:
-            frames += next(it).numel()
-        return frames * n_agents / (time.perf_counter() - t0)
+            batch = next(it)
+            frames += batch.numel()
+        rate = frames * n_agents / (time.perf_counter() - t0)
+        return rate, tensor_bytes(batch), tensor_bytes(TensorDict.from_module(actor))
     finally:
         close_collector(col)
 
@@ -217,21 +237,46 @@ def bench_loop(
     return out
 
 
+def bench_ray_collection(args: argparse.Namespace, multi: dict[int, float]) -> None:
+    """``collector=ray`` rows on a private local Ray cluster with this machine's CPUs."""
+    from panama.utils.ray_runtime import RayConfig, ray_runtime
+
+    sizes = (0, 0)
+    with ray_runtime(RayConfig()):
+        for w in args.workers:
+            rate, batch_b, weights_b = measure_collection("ray", w, args.seconds, "spawn")
+            sizes = (batch_b, weights_b)
+            print(f"| RayCollector (collector=ray) | {w} | {rate:,.0f} | {rate / multi[w]:.2f}x |",
+                  flush=True)
+    batch_b, weights_b = sizes
+    ccfg = CollectorConfig()
+    print(f"\nPer batch of one worker ({ccfg.frames_per_batch} env-steps x N=2 agents, "
+          f"stage 0): {batch_b / 2**20:.2f} MiB of transitions up; per weight push: "
+          f"{weights_b / 2**20:.2f} MiB of weights (and epsilon) down to each worker", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--seconds", type=float, default=15.0, help="per collection/learner case")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--loop-agent-steps", type=int, default=150_000)
     ap.add_argument("--start-method", default="fork", choices=["fork", "spawn"])
+    ap.add_argument("--only", choices=["collection"], help="print this table alone")
+    ap.add_argument("--no-ray", action="store_true", help="skip the collector=ray rows")
     args = ap.parse_args()
     print(f"torch threads {torch.get_num_threads()}, start method {args.start_method}\n")
 
-    print("| collector | workers | agent-steps/s |\n|---|---|---|")
+    print("| collector | workers | agent-steps/s | vs MultiAsyncCollector |\n|---|---|---|---|")
     rate = bench_collection("single", 1, args.seconds, args.start_method)
-    print(f"| Collector (in-process) | 0 | {rate:,.0f} |", flush=True)
+    print(f"| Collector (in-process) | 0 | {rate:,.0f} | |", flush=True)
+    multi = {}
     for w in args.workers:
-        rate = bench_collection("async", w, args.seconds, args.start_method)
-        print(f"| MultiAsyncCollector | {w} | {rate:,.0f} |", flush=True)
+        multi[w] = bench_collection("async", w, args.seconds, args.start_method)
+        print(f"| MultiAsyncCollector | {w} | {multi[w]:,.0f} | 1.00x |", flush=True)
+    if not args.no_ray:
+        bench_ray_collection(args, multi)
+    if args.only == "collection":
+        return
 
     compact, full = bench_memory()
     cap = TrainConfig().buffer.capacity

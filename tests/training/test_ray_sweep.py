@@ -13,6 +13,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from panama.utils.ray_runtime import SINGLE_NODE_ENV
+
 pytest.importorskip("hydra_plugins.hydra_ray_launcher")
 
 REPO = Path(__file__).resolve().parents[2]
@@ -21,6 +23,7 @@ REPO = Path(__file__).resolve().parents[2]
 def test_a_two_seed_sweep_runs_each_job_in_its_own_dir(tmp_path: Path):
     env = {**os.environ, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1",
            "RAY_TMPDIR": tempfile.mkdtemp(prefix="r", dir="/tmp"),
+           SINGLE_NODE_ENV: "0",  # the launcher's own ray.init: node address 127.0.0.1 too
            "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     env.pop("RAY_ADDRESS", None)
     sweep = tmp_path / "sweep"
