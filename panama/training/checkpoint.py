@@ -204,6 +204,30 @@ def qnet_from_payload(payload: dict[str, Any], path: str | Path) -> tuple[torch.
     return qnet.eval(), env_cfg
 
 
+def initial_weights(
+    source: str, model_cfg: QNetConfig, obs: ObservationShape
+) -> dict[str, torch.Tensor]:
+    """The Q-network weights ``init_from=source`` starts a run with (a shipped name, a file or
+    a run dir), checked against the run's model and observation shape.
+
+    Raises:
+        CheckpointError: the source's network is another model or sees other observations;
+            the message names the source and every differing key.
+    """
+    payload = load_checkpoint(source)
+    saved, wanted = dict(payload.get("model_config", {})), asdict(model_cfg)
+    differ = [f"model.{k}: {saved.get(k)!r} there, {wanted.get(k)!r} here"
+              for k in sorted(set(saved) | set(wanted)) if saved.get(k) != wanted.get(k)]
+    if differ:
+        raise CheckpointError(f"init_from={source} ({find_checkpoint(source)}) is another "
+                              f"model: {'; '.join(differ)}")
+    qnet, env_cfg = qnet_from_payload(payload, source)
+    if observation_shape(env_cfg) != obs:
+        raise CheckpointError(f"init_from={source}: its network sees observations "
+                              f"{observation_shape(env_cfg)}, this run's are {obs}")
+    return qnet.state_dict()
+
+
 def qnet_actions(payload: dict[str, Any]) -> int:
     return int(payload["model_config"].get("num_actions", 5))
 

@@ -49,6 +49,10 @@ class TrainConfig:
             checkpoint's on resume (``[algo.eps_end,curriculum.max_stage_agent_steps]``,
             ``[curriculum]``); empty = none, so a resume never silently continues a run on
             another model, curriculum, env or algorithm.
+        init_from: a fresh run's starting weights: a shipped policy name (``panama``) or a
+            checkpoint file or run dir whose Q-network has this run's model config ("" =
+            random initialisation). The online and target networks both start from it; the
+            optimizer, replay and counters start fresh. Ignored on resume.
         name: experiment name (wandb run name, logs).
         env: base env config; each curriculum stage overrides map, num_agents and max_steps.
             Default: the design's env with ``uniform_fraction=0.5``.
@@ -64,6 +68,7 @@ class TrainConfig:
     total_agent_steps: int = 0
     resume: str = ""
     resume_allow_changes: list[str] = field(default_factory=list)
+    init_from: str = ""
     name: str = "panama"
     env: EnvConfig = field(default_factory=training_env)
     model: QNetConfig = field(default_factory=QNetConfig)

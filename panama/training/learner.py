@@ -43,6 +43,11 @@ class Learner:
         self.expert_bonus = demos.priority_bonus if demos.enabled else 0.0
         self.optimizer = make_optimizer(self.qnet.parameters(), cfg.optim, a.batch_size)
 
+    def start_from(self, weights: dict[str, torch.Tensor]) -> None:
+        """Load ``weights`` (a Q-network state dict) into the online and the target network."""
+        self.qnet.load_state_dict(weights)
+        self.loss.target.load_state_dict(weights)
+
     @property
     def epsilon(self) -> float:
         return float(self.egreedy.eps)

@@ -26,7 +26,7 @@ from torchrl._utils import timeit
 from torchrl.collectors import BaseCollector
 
 from panama.env import EnvConfig
-from panama.training.checkpoint import LAST, observation_shape, save_atomic
+from panama.training.checkpoint import LAST, initial_weights, observation_shape, save_atomic
 from panama.training.collector import close_collector, finished_episodes, push_weights
 from panama.training.config import TrainConfig, flat_hparams
 from panama.training.curriculum import greedy_evaluation, stage_env_config
@@ -67,6 +67,8 @@ class Trainer:
         self.obs = observation_shape(cfg.env)
         # model, loss, target updater, optimizer (panama.training.learner)
         self.learner = Learner(cfg, self.obs, self.device)
+        if cfg.init_from and self._resume is None:
+            self.learner.start_from(initial_weights(cfg.init_from, cfg.model, self.obs))
         self.policy = self.learner.policy
         # logger
         self.run_dir.mkdir(parents=True, exist_ok=True)

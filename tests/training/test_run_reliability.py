@@ -32,6 +32,7 @@ from panama.training import Trainer, load_policy
 from panama.training.checkpoint import (
     FORMAT_MARKER_KEY,
     CheckpointError,
+    initial_weights,
     load_checkpoint,
     save_atomic,
 )
@@ -275,3 +276,34 @@ def test_a_policy_file_is_no_run_to_resume(checkpoint: Path, tmp_path: Path):
     cfg = compose_train(*SMOKE, f"resume={tmp_path / 'policy.pt'}")
     with pytest.raises(CheckpointError, match="a policy without the training state"):
         read_resume(cfg.resume, cfg)
+
+
+# ------------------------------------------------------------ init_from: a fresh run's start
+def test_init_from_starts_online_and_target_from_the_checkpoint(checkpoint: Path, tmp_path: Path):
+    source = load_checkpoint(checkpoint)["model"]
+    with torch.no_grad():  # make the source weights unmistakable
+        source = {k: torch.full_like(v, 0.25) if v.is_floating_point() else v
+                  for k, v in source.items()}
+    payload = load_checkpoint(checkpoint)
+    payload["model"] = source
+    torch.save(payload, tmp_path / "source.pt")
+    trainer = Trainer(compose_train(*SMOKE, f"init_from={tmp_path / 'source.pt'}"), tmp_path / "r")
+    for net in (trainer.learner.qnet, trainer.learner.loss.target):
+        assert all(torch.equal(v, source[k]) for k, v in net.state_dict().items())
+    assert trainer.state.agent_steps == 0 and not trainer.learner.optimizer.state
+    trainer.logger.close()
+    plain = Trainer(compose_train(*SMOKE), tmp_path / "plain")
+    assert not torch.equal(plain.learner.qnet.state_dict()["q_out.bias"], source["q_out.bias"])
+    plain.logger.close()
+
+
+def test_init_from_refuses_another_model_naming_the_keys(checkpoint: Path, tmp_path: Path):
+    cfg = compose_train(*SMOKE, f"init_from={checkpoint}", "model.head_hidden=[8]")
+    with pytest.raises(CheckpointError, match=r"another model: model\.head_hidden: \[64\] there, "
+                       r"\[8\] here"):
+        Trainer(cfg, tmp_path / "r")
+
+
+def test_the_shipped_policy_fits_the_default_model():
+    weights = initial_weights("panama", QNetConfig(), training_env().observation_shape)
+    assert set(weights) == set(build_qnet(QNetConfig(), ObservationShape()).state_dict())
