@@ -13,3 +13,7 @@ init_from: panama
 env:
   reward:
     network_on_goal: false
+demos:
+  # lacam_net, the network-on expert, refines until this limit; at the default 1 s the 1,024
+  # demonstration episodes of a room stage took experiment=network over 5 minutes of planning
+  time_limit_s: 0.2
