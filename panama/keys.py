@@ -93,6 +93,7 @@ def leaf(key: Key) -> str:
 
 # Observation sizes
 SPATIAL_CHANNELS = 4  # 0 obstacles (1 off the map), 1 other agents, 2 intentions, 3 SINR
+SINR_CHANNEL = 3  # all zeros with the network off
 VECTOR_BASE = 3  # goal offset (drow, dcol) and the on-goal flag, before the k planned offsets
 
 

@@ -29,6 +29,7 @@ from tensordict.nn import TensorDictSequential
 
 from panama import pretrained
 from panama.env import EnvConfig
+from panama.keys import SINR_CHANNEL
 from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_policy
 from panama.utils.validate import require_int, require_number
 
@@ -205,10 +206,15 @@ def qnet_from_payload(payload: dict[str, Any], path: str | Path) -> tuple[torch.
 
 
 def initial_weights(
-    source: str, model_cfg: QNetConfig, obs: ObservationShape
+    source: str, model_cfg: QNetConfig, obs: ObservationShape, network: bool = False
 ) -> dict[str, torch.Tensor]:
     """The Q-network weights ``init_from=source`` starts a run with (a shipped name, a file or
     a run dir), checked against the run's model and observation shape.
+
+    A source trained with the network off never saw its SINR channel (all zeros), so the first
+    convolution's weights on it are still their random initialisation; for a run with the
+    network on (``network``) they start at zero, and the run starts from the source's own
+    behaviour instead of from random features of the SINR map.
 
     Raises:
         CheckpointError: the source's network is another model or sees other observations;
@@ -225,7 +231,11 @@ def initial_weights(
     if observation_shape(env_cfg) != obs:
         raise CheckpointError(f"init_from={source}: its network sees observations "
                               f"{observation_shape(env_cfg)}, this run's are {obs}")
-    return qnet.state_dict()
+    weights = qnet.state_dict()
+    if network and not env_cfg.network:
+        first = next(k for k, v in weights.items() if v.dim() == 4)  # the first convolution
+        weights[first][:, SINR_CHANNEL] = 0.0
+    return weights
 
 
 def qnet_actions(payload: dict[str, Any]) -> int:

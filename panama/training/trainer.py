@@ -68,7 +68,8 @@ class Trainer:
         # model, loss, target updater, optimizer (panama.training.learner)
         self.learner = Learner(cfg, self.obs, self.device)
         if cfg.init_from and self._resume is None:
-            self.learner.start_from(initial_weights(cfg.init_from, cfg.model, self.obs))
+            self.learner.start_from(
+                initial_weights(cfg.init_from, cfg.model, self.obs, cfg.env.network))
         self.policy = self.learner.policy
         # logger
         self.run_dir.mkdir(parents=True, exist_ok=True)

@@ -304,6 +304,13 @@ def test_init_from_refuses_another_model_naming_the_keys(checkpoint: Path, tmp_p
         Trainer(cfg, tmp_path / "r")
 
 
-def test_the_shipped_policy_fits_the_default_model():
-    weights = initial_weights("panama", QNetConfig(), training_env().observation_shape)
-    assert set(weights) == set(build_qnet(QNetConfig(), ObservationShape()).state_dict())
+def test_the_shipped_policy_fits_the_default_model_and_a_network_run_zeroes_its_sinr_input():
+    obs = training_env().observation_shape
+    off = initial_weights("panama", QNetConfig(), obs)
+    on = initial_weights("panama", QNetConfig(), obs, network=True)
+    assert set(off) == set(build_qnet(QNetConfig(), ObservationShape()).state_dict())
+    first = off["spatial.0.weight"]  # (16, 4, 3, 3): channel 3 is the SINR map
+    assert first[:, 3].abs().sum() > 0 and torch.equal(on["spatial.0.weight"][:, 3],
+                                                        torch.zeros_like(first[:, 3]))
+    assert torch.equal(on["spatial.0.weight"][:, :3], first[:, :3])
+    assert all(torch.equal(on[k], v) for k, v in off.items() if k != "spatial.0.weight")
