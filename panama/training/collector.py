@@ -249,7 +249,13 @@ def contiguous_(module: torch.nn.Module) -> torch.nn.Module:
 
 
 def _ray(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
+    import ray
     from torchrl.collectors.distributed import RayCollector
+
+    if not ray.is_initialized():  # else TorchRL would start a default cluster of its own
+        raise RuntimeError("collector=ray needs a connected Ray runtime: train() connects to "
+                           "the `ray` group's cluster; elsewhere use "
+                           "panama.utils.ray_runtime.ray_runtime(RayConfig(...))")
 
     collector = guarded(
         RayCollector,

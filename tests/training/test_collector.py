@@ -93,3 +93,12 @@ def test_config_validates():
         CollectorConfig(kind="spark")
     with pytest.raises(ValueError):
         CollectorConfig(envs_per_worker=16, frames_per_batch=8)
+
+
+def test_collector_ray_without_a_runtime_says_how_to_connect():
+    ray = pytest.importorskip("ray")  # no module here starts a Ray runtime
+    assert not ray.is_initialized()
+    cfg = CollectorConfig(kind="ray", num_workers=2, envs_per_worker=4, frames_per_batch=24)
+    with pytest.raises(RuntimeError, match="collector=ray needs a connected Ray runtime"):
+        make_collector(cfg, TINY, _actor()[0], seeds=[1, 2])
+    assert not ray.is_initialized()  # and none was started behind the caller's back

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from importlib.resources import files
 from pathlib import Path
@@ -22,6 +23,7 @@ from panama.training.curriculum import stage_env_config
 from panama.training.loss import QLoss, make_optimizer
 from panama.training.run_logger import RunLogger
 from panama.training.transitions import per_agent_transitions
+from panama.utils.ray_runtime import ray_runtime
 
 CONF = files("panama.conf")
 GROUPS = [*CONFIG_GROUPS, "experiment"]
@@ -91,12 +93,15 @@ def _build(group: str, cfg: TrainConfig, tmp_path: Path) -> None:
             cfg.collector, envs_per_worker=2, frames_per_batch=8, start_method="fork"
         )
         actor, _ = make_exploration(policy)
-        col = make_collector(small, TINY_ENV, actor, seeds=[1, 2])
-        try:
-            batch = next(iter(col))
-            assert batch.get(("agents", "action")).shape[-1] == 2
-        finally:
-            close_collector(col)
+        runtime = (ray_runtime(dataclasses.replace(cfg.ray, num_cpus=2)) if small.kind == "ray"
+                   else contextlib.nullcontext())
+        with runtime:  # collector=ray: a private local cluster, as train() would connect
+            col = make_collector(small, TINY_ENV, actor, seeds=[1, 2])
+            try:
+                batch = next(iter(col))
+                assert batch.get(("agents", "action")).shape[-1] == 2
+            finally:
+                close_collector(col)
     elif group == "curriculum":
         for stage in cfg.curriculum.stages:
             env_cfg = dataclasses.replace(stage_env_config(cfg.env, stage), map_pool_size=1)

@@ -155,3 +155,4 @@ def test_cli_trains_on_ray_stops_on_ctrl_c_and_resumes(tmp_path: Path):
     assert ends[0]["event"] == "resumed" and ends[-1]["event"] == "run_end"
     assert ends[-1]["reason"] == "total" and ends[-1]["agent_steps"] >= stopped + 512
     assert not _left_behind(again.pid, ray_tmp)
+
