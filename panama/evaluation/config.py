@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from panama.models.shield import STALL_STEPS
 from panama.utils.ray_runtime import RayConfig
 from panama.utils.validate import require_in, require_int, require_number, require_range
 
@@ -87,6 +88,9 @@ class EvalConfig:
         ray: the Ray cluster of ``executor=ray`` (``ray.address=local`` starts one here,
             ``auto`` joins the cluster ``ray start`` runs on this machine).
         rollout_batch: learned/random policies run this many same-shape instances in one env.
+        shield_stall_steps: ``<policy>_cs`` entries: an agent that has not come closer to its
+            goal for this many steps ranks its moves by distance until it does (0 = CS-PIBT as
+            published; ``panama.models.shield``).
         device: torch device of learned-policy rollouts.
         progress: show a tqdm progress bar over instances.
         save_paths: write ``paths.npz`` (every solution, reloadable with ``load_paths``).
@@ -117,6 +121,7 @@ class EvalConfig:
     executor: str = "local"
     ray: RayConfig = field(default_factory=RayConfig)
     rollout_batch: int = 16
+    shield_stall_steps: int = STALL_STEPS
     device: str = "cpu"
     progress: bool = True
     save_paths: bool = True
@@ -151,6 +156,7 @@ class EvalConfig:
             ("max_steps", 1),
             ("workers", 0),
             ("rollout_batch", 1),
+            ("shield_stall_steps", 0),
             ("animations", 0),
             ("animation_max_frames", 2),
             ("wireless_seed", 0),

@@ -84,7 +84,8 @@ def make_jobs(
     for network in cfg.network:
         for seed in cfg.seeds:
             settings = Settings(
-                cfg.max_steps, float(cfg.time_limit_s), seed, network, cfg.wireless_seed, cfg.device
+                cfg.max_steps, float(cfg.time_limit_s), seed, network, cfg.wireless_seed,
+                cfg.device, cfg.shield_stall_steps,
             )
             for spec in policies:
                 chunks = (

@@ -135,7 +135,7 @@ def run_env_policy(
     try:
         env = instance_env(base, instances, settings)
         if spec.kind == "shielded":
-            policy = CSPIBTShield(policy, env)
+            policy = CSPIBTShield(policy, env, settings.shield_stall_steps)
         paths, wall = rollout(env, policy, instances, settings.seed)
     except Exception as exc:  # a crashing policy fails its instances, not the run
         msg = f"{type(exc).__name__}: {exc}"

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from panama.mapf.types import SavedSolution
+from panama.models.shield import STALL_STEPS
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,7 @@ class Settings:
     network: bool
     wireless_seed: int = 0
     device: str = "cpu"
+    shield_stall_steps: int = STALL_STEPS  # EvalConfig.shield_stall_steps
 
 
 @dataclass

@@ -15,6 +15,13 @@ Usage (any PanamaEnv, any Q-value policy that writes ``("agents", "action_value"
 
 The shield keeps PIBT's per-agent priorities between calls and starts them afresh for every
 env row at step 0 of its episode, so it must be called exactly once per env step.
+
+``stall_steps`` (beyond the paper; 0 = CS-PIBT as published): PIBT reaches every goal because
+each agent's first preference is a step along a shortest path, so the agent that has waited
+longest (the highest priority) always makes progress. A learned ranking can instead send an
+agent back and forth for ever. An agent whose distance to its goal has not reached a new
+minimum for ``stall_steps`` steps ranks its moves by that distance (Q-values break ties) until
+it does, which gives it PIBT's progress back while every other agent follows the network.
 """
 
 from __future__ import annotations
@@ -30,6 +37,11 @@ from panama.mapf.cs_pibt import cs_pibt_batch, initial_priority, update_priority
 from panama.maps.grid import ACTION_DELTAS
 from panama.models.policy import ACTION_VALUE
 
+# Default fallback (docs/deployment.md): on warehouse-10-20-10-2-1 (3 MovingAI scenarios, the
+# shipped panama) success at N = 32 / 64 rose from 1/3 / 0/3 (published CS-PIBT) to 3/3 / 3/3,
+# and makespan was lowest at 2 among 2, 4, 8, 16.
+STALL_STEPS = 2
+
 
 class CSPIBTShield:
     """Wrap ``policy`` (observations -> Q-values) so that ``env``'s agents move by CS-PIBT.
@@ -37,12 +49,19 @@ class CSPIBTShield:
     Args:
         policy: TensorDict module writing ``("agents", "action_value")`` of shape (*B, N, 5).
         env: the PanamaEnv the policy acts in (its state gives cells, goals and distances).
+        stall_steps: steps without a new closest approach to its goal after which an agent
+            ranks its moves by distance (0 = never: the published CS-PIBT).
     """
 
-    def __init__(self, policy: Any, env: Any) -> None:
+    def __init__(self, policy: Any, env: Any, stall_steps: int = STALL_STEPS) -> None:
+        if stall_steps < 0:
+            raise ValueError(f"stall_steps must be >= 0, got {stall_steps}")
         self.policy = policy
         self.env = env
+        self.stall_steps = int(stall_steps)
         self._priority: np.ndarray | None = None  # (B, N) float64
+        self._best: torch.Tensor | None = None  # (B, N) closest approach this episode
+        self._stall: torch.Tensor | None = None  # (B, N) steps since it
         dr, dc = ACTION_DELTAS[:, 0], ACTION_DELTAS[:, 1]
         self._delta_to_action = {int(r * env.width + c): a for a, (r, c) in enumerate(zip(dr, dc, strict=True))}
 
@@ -58,15 +77,33 @@ class CSPIBTShield:
             self._priority[start] = fresh[start]
         return self._priority
 
+    def _stalled(self, state: Any) -> torch.Tensor:
+        """(B, N) bool: agents off their goal with no new closest approach for stall_steps."""
+        d, start = state.d, state.t == 0
+        if self._best is None or self._best.shape != d.shape:
+            self._best, self._stall = d.clone(), torch.zeros_like(d)
+        assert self._stall is not None
+        self._best[start], self._stall[start] = d[start], 0
+        closer = (d < self._best) | (d == 0)
+        self._best = torch.minimum(self._best, d)
+        self._stall = torch.where(closer, torch.zeros_like(d), self._stall + 1)
+        return (self._stall >= self.stall_steps) & (d > 0)
+
     def __call__(self, td: Any) -> Any:
         td = self.policy(td)
         state = self.env.state
         b, n = state.cell.shape
         q = td.get(ACTION_VALUE).reshape(b, n, -1).float()  # (B, N, 5)
-        ranking = torch.argsort(q, dim=-1, descending=True, stable=True)  # (B, N, 5)
         targets = torch.stack(
             [bumped_targets(state.cell, torch.full_like(state.cell, a), state.free, self.env.width)
              for a in range(q.shape[-1])], -1)  # (B, N, 5) flat target per action
+        key = q
+        if self.stall_steps:
+            dist = torch.gather(state.paths[..., 0].long(), -1, targets).float()  # (B, N, 5)
+            spread = (q.amax(-1, keepdim=True) - q.amin(-1, keepdim=True)) + 1.0
+            by_distance = -dist + (q - q.amin(-1, keepdim=True)) / spread  # ties: Q, in [0, 1)
+            key = torch.where(self._stalled(state)[..., None], by_distance, q)
+        ranking = torch.argsort(key, dim=-1, descending=True, stable=True)  # (B, N, 5)
         ranked = torch.gather(targets, -1, ranking).cpu().numpy()
         cell = state.cell.cpu().numpy()
         nxt = cs_pibt_batch(cell, ranked, self._priorities(state), self.env.height * self.env.width)
@@ -79,4 +116,4 @@ class CSPIBTShield:
         return td
 
 
-__all__ = ["CSPIBTShield"]
+__all__ = ["STALL_STEPS", "CSPIBTShield"]

@@ -60,3 +60,40 @@ def test_greedy_blocks_forever_and_the_shield_pushes_the_sitter_aside():
     assert _run(env, shielded, 30) == 4
     assert positions(env) == [(0, 4), (0, 2)]
     assert int(env.state.collisions.sum()) == 0  # its moves never need the env's conflict rule
+
+
+class StayFirst:
+    """Q ranks stay first, then up, down, left, right: a learned ranking that never progresses."""
+
+    def __call__(self, td):
+        n = td.get(keys.VECTOR).shape[-2]
+        q = torch.tensor([1.0, 0.5, 0.4, 0.3, 0.2]).expand(1, n, 5).clone()
+        td.set(ACTION_VALUE, q)
+        td.set(keys.ACTION, torch.zeros(1, n, dtype=torch.int64))
+        return td
+
+
+LINE = """
+......
+"""
+
+
+def _lone_agent(shield_steps: int, steps: int):
+    env = ascii_env(LINE, [[0, 0]], [[0, 5]], batch_size=[1], max_steps=40)
+    shielded = CSPIBTShield(StayFirst(), env, stall_steps=shield_steps)
+    td = env.set_state([[0, 0]], [[0, 5]], tiebreak=[[0]])
+    for t in range(steps):
+        td = env.step(shielded(td))
+        if bool(td.get(("next", keys.TERMINATED)).all()):
+            return t + 1
+        td = td.get("next")
+    return None
+
+
+def test_a_stalled_agent_ranks_by_distance_until_it_gets_closer():
+    # published CS-PIBT follows the ranking: the agent stays for ever
+    assert _lone_agent(0, 30) is None
+    # stall_steps=2: it stays twice, then one step by distance (a new closest approach resets
+    # its count), so one move every third step: moves at t = 1, 4, 7, 10, 13, on its goal at 14
+    assert _lone_agent(2, 30) == 14
+    assert _lone_agent(1, 30) == 9  # stall_steps=1: moves at t = 0, 2, 4, 6, 8
