@@ -12,6 +12,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from panama import mapf
 from panama.mapf import (
     Planner,
     PlanResult,
@@ -39,19 +40,12 @@ if TYPE_CHECKING:  # what __getattr__ loads on first use, for type checkers and 
     from panama.evaluation.reports import read_csv, summarize
     from panama.evaluation.runner import run_evaluation
     from panama.evaluation.types import EvalRun
-    from panama.mapf.independent import count_conflicts, plan_independent
-    from panama.mapf.lacam import plan_lacam, plan_lacam_net
-    from panama.mapf.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap
 
-# name -> module, imported on first access (numba kernels, the runner's dependencies).
+# name -> module, imported on first access (the runner's dependencies); the planners' names
+# are panama.mapf's, which loads each on first use itself.
+_PLANNERS = ("count_conflicts", "plan_independent", "plan_lacam", "plan_lacam_net", "plan_pibt",
+             "plan_pibt_net", "plan_pibt_swap")
 _ON_FIRST_USE = {
-    "plan_pibt": "panama.mapf.pibt",
-    "plan_pibt_net": "panama.mapf.pibt",
-    "plan_pibt_swap": "panama.mapf.pibt",
-    "plan_lacam": "panama.mapf.lacam",
-    "plan_lacam_net": "panama.mapf.lacam",
-    "plan_independent": "panama.mapf.independent",
-    "count_conflicts": "panama.mapf.independent",
     "EvalConfig": "panama.evaluation.config",
     "EvalRun": "panama.evaluation.types",
     "run_evaluation": "panama.evaluation.runner",
@@ -63,6 +57,8 @@ _ON_FIRST_USE = {
 def __getattr__(name: str) -> Any:
     if name in _ON_FIRST_USE:
         return getattr(importlib.import_module(_ON_FIRST_USE[name]), name)
+    if name in _PLANNERS:
+        return getattr(mapf, name)
     raise AttributeError(f"module 'panama.evaluation' has no attribute {name!r}")
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from panama.models.shield import STALL_STEPS
+from panama.mapf.cs_pibt import STALL_STEPS
 from panama.utils.ray_runtime import RayConfig
 from panama.utils.validate import require_in, require_int, require_number, require_range
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from panama.mapf.cs_pibt import STALL_STEPS
 from panama.mapf.types import SavedSolution
-from panama.models.shield import STALL_STEPS
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+# The shield's stall fallback (panama.models.shield; docs/deployment.md): on
+# warehouse-10-20-10-2-1 (3 MovingAI scenarios, the shipped panama) success at N = 32 / 64 rose
+# from 1/3 / 0/3 (published CS-PIBT, 0) to 3/3 / 3/3, with the lowest makespan of 2, 4, 8, 16.
+STALL_STEPS = 2
+
 
 @numba.njit(cache=True)
 def _push(i0, cell, ranked, nxt, occ_now, occ_next, stack):
@@ -119,4 +124,4 @@ def initial_priority(distance: np.ndarray, num_cells: int, tiebreak: np.ndarray)
     return (distance + (n - tiebreak) / (n + 1.0)) / (num_cells + 1.0)
 
 
-__all__ = ["cs_pibt_batch", "cs_pibt_step", "initial_priority", "update_priority"]
+__all__ = ["STALL_STEPS", "cs_pibt_batch", "cs_pibt_step", "initial_priority", "update_priority"]

@@ -33,14 +33,9 @@ import torch
 
 from panama.env import keys as K
 from panama.env.conflicts import bumped_targets
-from panama.mapf.cs_pibt import cs_pibt_batch, initial_priority, update_priority
+from panama.mapf.cs_pibt import STALL_STEPS, cs_pibt_batch, initial_priority, update_priority
 from panama.maps.grid import ACTION_DELTAS
 from panama.models.policy import ACTION_VALUE
-
-# Default fallback (docs/deployment.md): on warehouse-10-20-10-2-1 (3 MovingAI scenarios, the
-# shipped panama) success at N = 32 / 64 rose from 1/3 / 0/3 (published CS-PIBT) to 3/3 / 3/3,
-# and makespan was lowest at 2 among 2, 4, 8, 16.
-STALL_STEPS = 2
 
 
 class CSPIBTShield:
