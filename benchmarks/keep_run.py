@@ -14,11 +14,10 @@ import argparse
 import shutil
 from pathlib import Path
 
+from panama.pretrained.ship import policy_payload
 from panama.training.checkpoint import load_checkpoint, save_atomic
 
-POLICY_KEYS = (
-    "format_marker", "format", "model_config", "env_config", "model", "state", "config"
-)
+RUN_KEYS = ("state", "config")  # kept beside the policy: where the run stood, what it ran
 
 
 def keep(run: Path, dest: Path) -> list[Path]:
@@ -36,7 +35,7 @@ def keep(run: Path, dest: Path) -> list[Path]:
             written += sorted((dest / "csv" / "scalars" / group).glob("*.csv"))
     for stage in sorted(run.glob("stage*.pt")):
         payload = load_checkpoint(stage)
-        policy = {k: payload[k] for k in POLICY_KEYS if k in payload}
+        policy = policy_payload(stage) | {k: payload[k] for k in RUN_KEYS if k in payload}
         written.append(save_atomic(policy, dest / stage.name))
     return written
 
