@@ -8,10 +8,10 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from procs import kill_all, sigkill_leaves_none
 
 import panama.evaluation.runner as runner
 from panama.evaluation.config import EvalConfig
@@ -159,25 +159,10 @@ def test_evaluation_workers_die_with_the_evaluation(tmp_path: Path):
     try:
         workers = [int(p) for p in proc.stdout.readline().split()]
         assert len(workers) == 2
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
-        deadline = time.monotonic() + 10
-        while (left := [p for p in workers if _alive(p)]) and time.monotonic() < deadline:
-            time.sleep(0.1)
+        left = sigkill_leaves_none(proc, workers)
         assert not left, f"evaluation workers {left} outlived their parent"
     finally:
-        for pid in [proc.pid, *workers]:
-            if _alive(pid):
-                os.kill(pid, signal.SIGKILL)
-        proc.wait()
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
+        kill_all(proc, workers)
 
 
 def test_generated_instances_are_what_the_digest_names():

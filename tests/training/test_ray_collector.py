@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from procs import processes
 
 from panama.env import EnvConfig
 from panama.models import (
@@ -89,19 +90,6 @@ def test_a_failing_ray_worker_env_ends_with_its_message(ray_cluster):
     assert _free_cpus(ray_cluster, 2.0) == 2.0
 
 
-def _processes() -> list[tuple[int, str]]:
-    """(session id, command line) of every live process (Linux /proc)."""
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-                out.append((os.getsid(int(entry.name)), cmd))
-            except (OSError, ProcessLookupError):
-                continue
-    return out
-
-
 def _train(run_dir: Path, ray_tmp: str, *overrides: str) -> subprocess.Popen:
     env = {**os.environ, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1", "RAY_TMPDIR": ray_tmp,
            "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
@@ -126,7 +114,7 @@ def _left_behind(sid: int, ray_tmp: str, timeout_s: float = 20.0) -> list[str]:
     """Processes of the run's session or of its Ray temp dir still alive after it ended."""
     deadline = time.monotonic() + timeout_s
     while True:
-        left = [cmd for s, cmd in _processes() if s == sid or ray_tmp in cmd]
+        left = [cmd for s, cmd in processes() if s == sid or ray_tmp in cmd]
         if not left or time.monotonic() > deadline:
             return left
         time.sleep(0.3)

@@ -17,6 +17,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
+from procs import children, kill_all, sigkill_leaves_none
 
 import panama.train  # noqa: F401  (registers the train_schema structured config)
 import panama.training.collector as collector_module
@@ -56,28 +57,6 @@ def compose_train(*overrides: str):
 def _env() -> dict[str, str]:
     return {**os.environ, "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1",
             "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-
-
-def _children(pid: int) -> list[int]:
-    """Live processes whose parent is ``pid`` (Linux /proc)."""
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid and fields[0] != "Z":
-                out.append(int(entry.name))
-    return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
 
 
 # ----------------------------------------------------------------- 1: no hang on a bad stage
@@ -165,19 +144,12 @@ def test_sigkill_of_the_trainer_leaves_no_worker(tmp_path: Path):
         while not (run_dir / "csv" / "scalars" / "train" / "agent_steps.csv").is_file():
             assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
             time.sleep(0.2)
-        workers = _children(proc.pid)
+        workers = children(proc.pid)
         assert len(workers) >= 2, workers  # two collector workers (and maybe a tracker)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
-        deadline = time.monotonic() + 10
-        while (left := [p for p in workers if _alive(p)]) and time.monotonic() < deadline:
-            time.sleep(0.1)
+        left = sigkill_leaves_none(proc, workers)
         assert not left, f"workers {left} outlived the trainer"
     finally:
-        for pid in [proc.pid, *workers]:  # only what this test started
-            if _alive(pid):
-                os.kill(pid, signal.SIGKILL)
-        proc.wait()
+        kill_all(proc, workers)
 
 
 # ------------------------------------------------------- 3: resume checks config and file

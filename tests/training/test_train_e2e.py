@@ -15,6 +15,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
+from procs import session_members
 
 import panama.train  # noqa: F401  (registers the train_schema structured config)
 from panama.env import make_env
@@ -212,23 +213,9 @@ def test_cli_resume_then_ctrl_c_stops_workers_and_saves(smoke_run: Path, tmp_pat
     before, after = load_checkpoint(smoke_run)["state"], load_checkpoint(run_dir)["state"]
     assert after["updates"] > before["updates"] and after["agent_steps"] > before["agent_steps"]
     deadline = time.monotonic() + 15  # workers and the resource tracker wind down
-    while (left := _session_members(proc.pid)) and time.monotonic() < deadline:
+    while (left := session_members(proc.pid)) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert not left, left
-
-
-def _session_members(sid: int) -> list[str]:
-    """Command lines of live processes in session ``sid`` (Linux /proc; no pgrep needed)."""
-    out = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            if os.getsid(int(entry.name)) == sid:
-                out.append((entry / "cmdline").read_bytes().replace(b"\0", b" ").decode())
-        except (OSError, ProcessLookupError):
-            continue
-    return out
 
 
 def test_errors_in_the_loop_shut_workers_down(tmp_path: Path, monkeypatch):
