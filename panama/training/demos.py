@@ -98,6 +98,10 @@ class DemoConfig:
             planner itself never visits (DAgger's covariate shift). 0 = off.
         recovery_updates: learning steps on all demonstrations after the recovery episodes are
             added, before collection starts.
+        rehearsal_episodes: at stage k, this many expert episodes of every earlier stage too
+            (its map, N and horizon), protected like the stage's own: the buffer is emptied at
+            each graduation, and without them the warehouse graduate of the six-stage run had
+            forgotten the rooms (docs/training.md). 0 = off.
     """
 
     enabled: bool = True
@@ -111,6 +115,7 @@ class DemoConfig:
     pretrain_updates: int = 3000
     recovery_episodes: int = 0
     recovery_updates: int = 1000
+    rehearsal_episodes: int = 0
 
     def __post_init__(self) -> None:
         require_bool("demos.enabled", self.enabled)
@@ -119,7 +124,8 @@ class DemoConfig:
 
             require_in("demos.planner", self.planner, [AUTO, *available_planners()])
         for name, lo in (("episodes", 1), ("seed", 0), ("pretrain_updates", 0),
-                         ("recovery_episodes", 0), ("recovery_updates", 0)):
+                         ("recovery_episodes", 0), ("recovery_updates", 0),
+                         ("rehearsal_episodes", 0)):
             require_int(f"demos.{name}", getattr(self, name), lo)
         for name in ("margin", "margin_weight", "priority_bonus"):
             require_number(f"demos.{name}", getattr(self, name), nonneg=True)

@@ -46,12 +46,13 @@ def store_demonstrations(
     k: int,
     start_policy: Any = None,
     chunk_agent_steps: int = 200_000,
+    episodes: int | None = None,
 ) -> DemoReport:
     """Plan stage ``k``'s instances, replay them in the env, store them first (protected).
 
     ``start_policy`` given: ``demos.recovery_episodes`` episodes that start where that greedy
     policy leaves an instance (its deadlocks included), instead of ``demos.episodes`` from fresh
-    resets. Made in chunks of at most ``chunk_agent_steps`` agent-steps (counted at max_steps):
+    resets (``episodes`` overrides either count). Made in chunks of at most ``chunk_agent_steps`` agent-steps (counted at max_steps):
     observations take ~7 KB per agent-step in float32 before the compact encoding, so the whole
     set is never in memory at once. Each chunk's env draws its own map pool.
     """
@@ -60,7 +61,8 @@ def store_demonstrations(
     per_episode = env_cfg.max_steps * env_cfg.num_agents
     chunk = max(64, chunk_agent_steps // per_episode)
     planner = resolve_planner(d.planner, env_cfg)
-    episodes = d.recovery_episodes if recovery else d.episodes
+    if episodes is None:
+        episodes = d.recovery_episodes if recovery else d.episodes
     totals: dict[str, float] = {}
     before = len(rb)
     threads = torch.get_num_threads()

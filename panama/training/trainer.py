@@ -244,6 +244,21 @@ class Trainer:
         log.info(
             "stage %d: %d demonstration transitions from %s", k, report.protected, report.planner
         )
+        if not recovery and self.cfg.demos.rehearsal_episodes:
+            self._rehearse(k)
+
+    def _rehearse(self, k: int) -> None:
+        """Demonstrations of every stage before ``k`` (``demos.rehearsal_episodes`` each),
+        protected with the stage's own, so what earlier stages taught stays in replay."""
+        cfg = self.cfg
+        for j in range(k):
+            env_j = stage_env_config(cfg.env, cfg.curriculum.stages[j])
+            report = store_demonstrations(self.rb, cfg, env_j, j,
+                                          episodes=cfg.demos.rehearsal_episodes)
+            self.state.demo_transitions += report.added
+            self.logger.event("rehearsal_demonstrations", self.state.agent_steps, stage=k,
+                              of_stage=j, planner=report.planner, protected=report.protected,
+                              **{n: round(v, 2) for n, v in report.totals.items()})
 
     def _pretrain_until(self, stage_updates: int, k: int, envs: StageEnvs) -> str | None:
         """Pretrain up to ``stage_updates`` learning steps in the stage, then evaluate."""

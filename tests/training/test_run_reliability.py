@@ -286,3 +286,19 @@ def test_the_shipped_policy_fits_the_default_model_and_a_network_run_zeroes_its_
                                                         torch.zeros_like(first[:, 3]))
     assert torch.equal(on["spatial.0.weight"][:, :3], first[:, :3])
     assert all(torch.equal(on[k], v) for k, v in off.items() if k != "spatial.0.weight")
+
+
+def test_rehearsal_keeps_demonstrations_of_every_earlier_stage(tmp_path: Path):
+    two = ("curriculum.stages=[{name:a,map:empty-8-8,num_agents:1,max_steps:24},"
+           "{name:b,map:empty-8-8,num_agents:2,max_steps:24}]")
+    cfg = compose_train(*SMOKE, two, "curriculum.start_stage=1", "curriculum.stop_stage=1",
+                        "demos.rehearsal_episodes=4", "total_agent_steps=64",
+                        "collector=single")
+    Trainer(cfg, tmp_path / "run").run()
+    events = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
+    own = next(e for e in events if e["event"] == "demonstrations")
+    (rehearsed,) = [e for e in events if e["event"] == "rehearsal_demonstrations"]
+    assert own["stage"] == 1 and rehearsed["stage"] == 1 and rehearsed["of_stage"] == 0
+    assert rehearsed["episodes"] == 4.0 and rehearsed["transitions"] > 0
+    # everything so far is protected: the stage's own demonstrations and the rehearsed ones
+    assert rehearsed["protected"] == own["protected"] + rehearsed["transitions"]
