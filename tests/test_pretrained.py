@@ -104,3 +104,24 @@ def test_a_shipped_name_wins_over_a_folder_of_that_name(name: str, tmp_path: Pat
     monkeypatch.chdir(tmp_path)
     (tmp_path / name).mkdir()  # e.g. running from a checkout, where ./panama is the package
     assert find_checkpoint(name) == pretrained.weights_path(name)
+
+
+def test_a_policy_continued_from_an_earlier_run_lists_both_runs_stages(tmp_path: Path):
+    earlier = _run_dir(tmp_path)  # stage 0 graduated, stage 1 started
+    later = tmp_path / "later"
+    later.mkdir()
+    _checkpoint(later / "stage1.pt", seed=5)
+    (later / "config.yaml").write_text("init_from: x\n")
+    (later / "git_revision.txt").write_text("def456\n")
+    events = [
+        {"event": "stage_start", "agent_steps": 0, "wall_s": 0.0, "stage": 1, "name": "S1"},
+        {"event": "graduated", "agent_steps": 300, "wall_s": 60.0, "stage": 1, "name": "S1",
+         "success": 0.91, "heldout_success": 0.9, "updates": 30},
+    ]
+    (later / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in events))
+    ship(later, "both", dest=tmp_path, earlier=earlier)
+    card = pretrained.card("both", tmp_path)
+    assert [(s["stage"], s["run"], s["graduated"]) for s in card["stages"]] == [
+        (0, "run", True), (1, "later", True)]  # the earlier run's unfinished stage 1 is left out
+    assert card["git_revision"] == "def456" and card["earlier"]["git_revision"] == "abc123"
+    assert card["earlier"]["config"] == "seed: 0\n" and card["config"] == "init_from: x\n"

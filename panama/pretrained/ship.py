@@ -48,16 +48,34 @@ def policy_payload(checkpoint: Path) -> dict[str, Any]:
     return {k: payload[k] for k in POLICY_KEYS if k in payload} | {FORMAT_MARKER_KEY: FORMAT_MARKER}
 
 
-def make_card(run: Path, checkpoint: Path) -> dict[str, Any]:
-    """How the policy was made: config text, git revision, the per-stage table."""
+def _revision(run: Path) -> str:
     revision = run / "git_revision.txt"
+    return revision.read_text().strip() if revision.is_file() else "unknown"
+
+
+def make_card(run: Path, checkpoint: Path, earlier: Path | None = None) -> dict[str, Any]:
+    """How the policy was made: config text, git revision, the per-stage table.
+
+    ``earlier``: the run whose graduate this one started from (``init_from`` and
+    ``curriculum.start_stage=k``): its stages before k lead the table, and its revision and
+    config are kept under ``earlier``.
+    """
     config = run / "config.yaml"
-    return {
+    stages = summarize(run)
+    card: dict[str, Any] = {
         "source_checkpoint": checkpoint.name,
-        "git_revision": revision.read_text().strip() if revision.is_file() else "unknown",
+        "git_revision": _revision(run),
         "config": config.read_text() if config.is_file() else "",
-        "stages": summarize(run),
+        "stages": stages,
     }
+    if earlier is not None:
+        first = min((s["stage"] for s in stages), default=0)
+        before = [s | {"run": earlier.name} for s in summarize(earlier) if s["stage"] < first]
+        card["stages"] = before + [s | {"run": run.name} for s in stages]
+        old_config = earlier / "config.yaml"
+        card["earlier"] = {"run": earlier.name, "git_revision": _revision(earlier),
+                           "config": old_config.read_text() if old_config.is_file() else ""}
+    return card
 
 
 def _write_text_atomic(text: str, path: Path) -> None:
@@ -67,7 +85,8 @@ def _write_text_atomic(text: str, path: Path) -> None:
 
 
 def ship(
-    run: Path, name: str, dest: Path = PRETRAINED_DIR, checkpoint: Path | None = None
+    run: Path, name: str, dest: Path = PRETRAINED_DIR, checkpoint: Path | None = None,
+    earlier: Path | None = None,
 ) -> tuple[Path, Path]:
     """Write ``dest/<name>.pt`` and ``dest/<name>.json`` from the run dir ``run``."""
     if not name.isidentifier():
@@ -75,7 +94,8 @@ def ship(
     checkpoint = checkpoint or final_checkpoint(run)
     weights = save_atomic(policy_payload(checkpoint), dest / f"{name}{WEIGHTS_SUFFIX}")
     card_path = dest / f"{name}{CARD_SUFFIX}"
-    _write_text_atomic(json.dumps(make_card(run, checkpoint), indent=1, default=float), card_path)
+    card = make_card(run, checkpoint, earlier)
+    _write_text_atomic(json.dumps(card, indent=1, default=float), card_path)
     return weights, card_path
 
 
@@ -85,8 +105,10 @@ def main() -> None:
     ap.add_argument("--name", required=True, help="the policy's name, e.g. panama or panama_net")
     ap.add_argument("--checkpoint", type=Path, default=None, help="default: last stage<k>.pt")
     ap.add_argument("--dest", type=Path, default=PRETRAINED_DIR)
+    ap.add_argument("--earlier", type=Path, default=None,
+                    help="the run this one continued from (init_from + start_stage)")
     args = ap.parse_args()
-    weights, card_path = ship(args.run, args.name, args.dest, args.checkpoint)
+    weights, card_path = ship(args.run, args.name, args.dest, args.checkpoint, args.earlier)
     size = weights.stat().st_size / 2**20
     print(f"wrote {weights} ({size:.2f} MiB) and {card_path}")
 
