@@ -4,6 +4,7 @@ and the command line runs on a private local cluster."""
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -34,7 +35,11 @@ SMALL = {
 
 
 def _rows(run) -> list[dict]:
-    return [{k: v for k, v in r.as_dict().items() if k not in TIMING} for r in run.rows]
+    """Rows without timings; NaN (an unsolved run's makespan) as a string, so equal rows compare
+    equal."""
+    def same(v):
+        return "nan" if isinstance(v, float) and math.isnan(v) else v
+    return [{k: same(v) for k, v in r.as_dict().items() if k not in TIMING} for r in run.rows]
 
 
 def test_ray_rows_equal_the_serial_rows(ray_cluster, tmp_path: Path):
