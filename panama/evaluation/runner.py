@@ -10,7 +10,6 @@ paths, plots, animations. A job whose worker dies becomes error rows and the run
 
 from __future__ import annotations
 
-import contextlib
 import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -34,7 +33,7 @@ from panama.evaluation.ray_pool import run_on_ray
 from panama.evaluation.reports import write_outputs
 from panama.evaluation.types import EvalRun, PolicySpec, ResultRow
 from panama.mapf.types import SavedSolution
-from panama.utils.ray_runtime import ray_runtime
+from panama.utils.ray_runtime import ray_runtime_if
 
 log = logging.getLogger(__name__)
 
@@ -176,11 +175,6 @@ def _resumed(cfg: EvalConfig, out_dir: Path) -> Finished:
     return journal.finished()
 
 
-def executor_runtime(cfg: EvalConfig) -> contextlib.AbstractContextManager[object]:
-    """The Ray cluster of ``cfg.ray`` for ``executor=ray``; nothing to open otherwise."""
-    return ray_runtime(cfg.ray) if cfg.executor == "ray" else contextlib.nullcontext()
-
-
 def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
     """Evaluate ``cfg.policies`` and write every output under ``out_dir``.
 
@@ -222,7 +216,7 @@ def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
         if not result.retry:
             journal.record(digests[result.index], result.rows, result.solutions)
 
-    with executor_runtime(cfg):
+    with ray_runtime_if(cfg.executor == "ray", cfg.ray):
         ran = run_jobs(todo, workers=cfg.workers, progress=cfg.progress, on_result=record,
                        executor=cfg.executor)
     rows, sols = collect(sorted(done + ran, key=lambda r: r.index))

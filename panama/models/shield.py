@@ -94,7 +94,7 @@ class CSPIBTShield:
              for a in range(q.shape[-1])], -1)  # (B, N, 5) flat target per action
         key = q
         if self.stall_steps:
-            dist = torch.gather(state.paths[..., 0].long(), -1, targets).float()  # (B, N, 5)
+            dist = torch.gather(state.paths[..., 0], -1, targets).float()  # (B, N, 5)
             spread = (q.amax(-1, keepdim=True) - q.amin(-1, keepdim=True)) + 1.0
             by_distance = -dist + (q - q.amin(-1, keepdim=True)) / spread  # ties: Q, in [0, 1)
             key = torch.where(self._stalled(state)[..., None], by_distance, q)

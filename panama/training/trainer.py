@@ -43,7 +43,7 @@ from panama.training.stage_setup import (
     make_stage_envs,
 )
 from panama.training.transitions import per_agent_transitions
-from panama.utils.ray_runtime import ray_runtime
+from panama.utils.ray_runtime import ray_runtime_if
 
 log = logging.getLogger("panama.training")
 
@@ -412,7 +412,5 @@ class Trainer:
 def train(cfg: TrainConfig, run_dir: Path | str, resolved_yaml: str = "") -> TrainState:
     """Build a :class:`Trainer` in ``run_dir`` and run it to the end (``collector=ray``: on the
     Ray cluster of ``cfg.ray``, connected for the whole run and released after it)."""
-    if cfg.collector.kind != "ray":
-        return Trainer(cfg, run_dir, resolved_yaml).run()
-    with ray_runtime(cfg.ray):
+    with ray_runtime_if(cfg.collector.kind == "ray", cfg.ray):
         return Trainer(cfg, run_dir, resolved_yaml).run()

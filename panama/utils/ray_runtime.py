@@ -124,6 +124,12 @@ def ray_runtime(cfg: RayConfig) -> Iterator[ModuleType]:
         ray.shutdown()
 
 
+def ray_runtime_if(needed: bool, cfg: RayConfig) -> contextlib.AbstractContextManager[object]:
+    """:func:`ray_runtime` when a run ``needed`` Ray (``collector=ray``, ``executor=ray``),
+    else a context that does nothing (Ray is not even imported)."""
+    return ray_runtime(cfg) if needed else contextlib.nullcontext()
+
+
 def cluster_cpus() -> int:
     """CPUs of the connected cluster (at least 1)."""
     ray = import_ray()
@@ -131,4 +137,4 @@ def cluster_cpus() -> int:
 
 
 __all__ = ["LOOPBACK", "RayConfig", "cluster_cpus", "import_ray", "init_kwargs", "loopback_only",
-           "ray_runtime"]
+           "ray_runtime", "ray_runtime_if"]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 from importlib.resources import files
 from pathlib import Path
@@ -23,7 +22,7 @@ from panama.training.curriculum import stage_env_config
 from panama.training.loss import QLoss, make_optimizer
 from panama.training.run_logger import RunLogger
 from panama.training.transitions import per_agent_transitions
-from panama.utils.ray_runtime import ray_runtime
+from panama.utils.ray_runtime import ray_runtime_if
 
 CONF = files("panama.conf")
 GROUPS = [*CONFIG_GROUPS, "experiment"]
@@ -93,9 +92,7 @@ def _build(group: str, cfg: TrainConfig, tmp_path: Path) -> None:
             cfg.collector, envs_per_worker=2, frames_per_batch=8, start_method="fork"
         )
         actor, _ = make_exploration(policy)
-        runtime = (ray_runtime(dataclasses.replace(cfg.ray, num_cpus=2)) if small.kind == "ray"
-                   else contextlib.nullcontext())
-        with runtime:  # collector=ray: a private local cluster, as train() would connect
+        with ray_runtime_if(small.kind == "ray", dataclasses.replace(cfg.ray, num_cpus=2)):  # collector=ray: a private local cluster, as train() would connect
             col = make_collector(small, TINY_ENV, actor, seeds=[1, 2])
             try:
                 batch = next(iter(col))
