@@ -119,6 +119,9 @@ def plot(run: Path, out: Path, threshold: float = 0.9, title: str = "") -> None:
     print(f"wrote {out}")
 
 
+OUTCOME = {"graduated": "graduated", "budget": "budget spent, moved on", "open": "not graduated"}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--run-dir", type=Path, required=True)
@@ -131,13 +134,13 @@ def main() -> None:
     if args.minutes > 0:
         train_for(args.minutes, args.run_dir, args.overrides, args.experiment)
     print(
-        "| stage | name | graduated | agent-steps | learning steps | minutes | evals "
+        "| stage | name | ended | agent-steps | learning steps | minutes | evals "
         "| best greedy (stage eval) | last | best greedy (held-out) | held-out at graduation |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in summarize(args.run_dir):
         print(
-            f"| {r['stage']} | {r['name']} | {'yes' if r['graduated'] else 'no'} | "
+            f"| {r['stage']} | {r['name']} | {OUTCOME[r['outcome']]} | "
             f"{r['agent_steps']:,} | {r['updates']:,} | {r['minutes']:.1f} | {r['evals']} | "
             f"{r['best']:.2f} | {r['last']:.2f} | {r['heldout_best']:.2f} | "
             f"{r['heldout_at_graduation']:.2f} |"

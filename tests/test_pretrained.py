@@ -91,7 +91,8 @@ def test_each_shipped_policy_solves_a_small_instance(name: str):
     # two agents crossing an open 8x8 room: any working policy solves it near-optimally
     inst = Instance("empty-8-8", "empty-8-8", 0, "cross", np.array([[0, 0], [7, 7]]),
                     np.array([[7, 7], [0, 0]]))
-    settings = Settings(max_steps=64, time_limit_s=1.0, seed=0, network=False)
+    _policy, trained_on = load_policy(name)  # panama_net runs with the network on, as trained
+    settings = Settings(max_steps=64, time_limit_s=1.0, seed=0, network=trained_on.network)
     for entry in (name, f"{name}_cs"):
         (out,) = run_env_policy(resolve_policy(entry), [inst], settings)
         assert not out.error, out.error

@@ -36,22 +36,36 @@ def read_scalar(run: Path, name: str) -> list[tuple[float, float]]:
 
 
 def read_events(run: Path) -> list[dict[str, Any]]:
-    """The run's events with ``wall_s`` counted over the whole run: a resumed process restarts
-    its clock at 0, so each ``resumed`` event adds the wall time reached before it."""
+    """The run's events with ``wall_s`` counted over the whole run.
+
+    Runs from before the trainer carried its clock across a resume restart it at 0 in the
+    resumed process; there a ``resumed`` event earlier than the event before it moves the
+    rest of the run's times on by the gap. A clock that was carried is left as it is.
+    """
     path = run / "events.jsonl"
     events = [json.loads(line) for line in path.open()] if path.is_file() else []
     offset = last = 0.0
     for e in events:
-        if e["event"] == "resumed":
-            offset = last
+        raw = e.get("wall_s", 0.0)
+        if e["event"] == "resumed" and raw + offset < last:
+            offset = last - raw
         if e["event"] != "graduated":  # graduation records carry the run's own total already
-            e["wall_s"] = e.get("wall_s", 0.0) + offset
+            e["wall_s"] = raw + offset
         last = e["wall_s"]
     return events
 
 
+def _value_at(rows: list[tuple[float, float]], step: float, default: float) -> float:
+    """The last value logged at or before ``step``."""
+    before = [v for s, v in rows if s <= step]
+    return before[-1] if before else default
+
+
 def summarize(run: Path) -> list[dict[str, Any]]:
-    """One row per stage seen: graduation agent-steps/minutes, best and last greedy success."""
+    """One row per stage seen: agent-steps/minutes/learning steps until the stage ended, best
+    and last greedy success, and how it ended (``outcome``): ``graduated``, ``budget`` (the
+    run moved on when the stage's agent-step budget was spent: ``advance_on_budget``) or
+    ``open`` (the run stopped in it)."""
     events = read_events(run)
     starts = {e["stage"]: e for e in events if e["event"] == "stage_start"}
     grads = {e["stage"]: e for e in events if e["event"] == "graduated"}
@@ -64,15 +78,21 @@ def summarize(run: Path) -> list[dict[str, Any]]:
     for k, start in sorted(starts.items()):
         mine = [v for (s, v), (_, st) in zip(evals, stages, strict=False) if int(st) == k]
         held = [v for (s, v), (_, st) in zip(heldout, stages, strict=False) if int(st) == k]
-        g = grads.get(k)
-        stop = g or end
-        before = grads[k - 1]["updates"] if k - 1 in grads else 0  # learning steps are cumulative
-        last_updates = g["updates"] if g else max(updates[-1][1] if updates else 0.0, before)
+        g, following = grads.get(k), starts.get(k + 1)
+        stop = g or following or end
+        outcome = "graduated" if g else ("budget" if following else "open")
+        # learning steps are cumulative: those of the stage before, at its graduation or when
+        # its budget ran out (the last logged count then)
+        before = (grads[k - 1]["updates"] if k - 1 in grads
+                  else _value_at(updates, start["agent_steps"], 0.0))
+        last_updates = g["updates"] if g else max(
+            _value_at(updates, stop["agent_steps"], 0.0), before)
         rows.append(
             {
                 "stage": k,
                 "name": start.get("name", ""),
                 "graduated": g is not None,
+                "outcome": outcome,
                 "agent_steps": stop["agent_steps"] - start["agent_steps"],
                 "minutes": (stop["wall_s"] - start["wall_s"]) / 60.0,
                 "updates": int(last_updates - before),
