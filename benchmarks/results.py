@@ -36,6 +36,7 @@ from panama.evaluation.config import EvalConfig
 from panama.evaluation.links import kappa_db, sinr_db_map
 from panama.evaluation.reports import summarize, summary_markdown, write_csv
 from panama.evaluation.runner import build_instances, run_evaluation
+from panama.evaluation.tradeoff import paired_tradeoff
 from panama.viz.plots import plot_results
 
 REPO = Path(__file__).resolve().parents[1]
@@ -61,9 +62,10 @@ def policies_for(network: bool) -> tuple[list[str], list[str]]:
     return have + list(planners), [p for p in learned if p not in have]
 
 
-def blackout_table(rows: list, cfg: EvalConfig, wireless_seed: int = 0) -> list[str]:
-    """Markdown: mean blackout agent-steps per (map, N) and policy beside the lower bound."""
-    bound: dict[tuple[str, int], list[float]] = {}
+def instance_bounds(cfg: EvalConfig, wireless_seed: int = 0) -> dict[str, tuple[str, int, float]]:
+    """Instance key -> (map, N, blackout lower bound summed over agents); maps without D-Net
+    deployment are left out."""
+    bounds: dict[str, tuple[str, int, float]] = {}
     for inst in build_instances(cfg):
         grid = inst.grid()
         db = sinr_db_map(grid, wireless_seed)
@@ -71,7 +73,15 @@ def blackout_table(rows: list, cfg: EvalConfig, wireless_seed: int = 0) -> list[
             continue
         dark = np.nan_to_num(db, nan=np.inf) < kappa_db()
         lb = blackout_lower_bound(grid.free, dark, inst.starts, inst.goals).sum()
-        bound.setdefault((inst.map_name, inst.num_agents), []).append(float(lb))
+        bounds[inst.key] = (inst.map_name, inst.num_agents, float(lb))
+    return bounds
+
+
+def blackout_table(rows: list, bounds: dict[str, tuple[str, int, float]]) -> list[str]:
+    """Markdown: mean blackout agent-steps per (map, N) and policy beside the lower bound."""
+    bound: dict[tuple[str, int], list[float]] = {}
+    for map_name, n, lb in bounds.values():
+        bound.setdefault((map_name, n), []).append(lb)
     learned = sorted({r.policy for r in rows if r.policy.startswith("panama")})
     head = "| map | N | " + " | ".join(learned) + " | lower bound |"
     lines = ["## Blackout agent-steps against what any policy could reach", "",
@@ -85,6 +95,44 @@ def blackout_table(rows: list, cfg: EvalConfig, wireless_seed: int = 0) -> list[
                    if r.map == map_name and r.agents == n and r.policy == policy and r.solved]
             cells.append(f"{np.mean(got):.1f}" if got else "–")
         lines.append(f"| {map_name} | {n} | " + " | ".join(cells) + f" | {np.mean(values):.1f} |")
+    return [*lines, ""]
+
+
+def _pct(x: float) -> str:
+    return "–" if np.isnan(x) else f"{100 * x:.0f}%"
+
+
+def _ratio(x: float) -> str:
+    return "–" if np.isnan(x) else f"{x:.2f}"
+
+
+def targets_section(rows: list, bounds: dict[str, tuple[str, int, float]]) -> list[str]:
+    """Markdown: the issue's targets on the warehouse, each with what was measured."""
+    lines = ["## Targets on the warehouse", "",
+             "Success target: panama >= 95 % for N <= 64 and >= 80 % at N = 256. Trade-off "
+             "target: panama_net at most half of panama's blackout agent-steps for at most 10 % "
+             "more makespan, N = 8 to 64, on the runs both solved (paired by instance); the "
+             "lower bound is summed over the same instances, and 'of the avoidable' is the share "
+             "of panama's blackout steps above that bound that panama_net removed.", "",
+             "| N | panama success | panama_cs success | pairs | blackout net/off | makespan "
+             "net/off | of the avoidable | cs pairs | cs blackout net/off | cs makespan net/off |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    wh = sorted({r.map for r in rows if r.map.startswith("warehouse")})
+    by_key = {key: lb for key, (_m, _n, lb) in bounds.items()}
+    for map_name in wh:
+        for n in sorted({r.agents for r in rows if r.map == map_name}):
+            def success(policy: str, n: int = n, map_name: str = map_name) -> float:
+                got = [r.solved for r in rows
+                       if r.map == map_name and r.agents == n and r.policy == policy]
+                return float(np.mean(got)) if got else float("nan")
+            raw = paired_tradeoff(rows, "panama", "panama_net", map_name, n, by_key)
+            cs = paired_tradeoff(rows, "panama_cs", "panama_net_cs", map_name, n, by_key)
+            lines.append(
+                f"| {n} | {_pct(success('panama'))} | {_pct(success('panama_cs'))} | {raw.pairs} "
+                f"| {_ratio(raw.blackout_ratio)} | {_ratio(raw.makespan_ratio)} "
+                f"| {_pct(raw.avoidable_cut)} | {cs.pairs} | {_ratio(cs.blackout_ratio)} "
+                f"| {_ratio(cs.makespan_ratio)} |"
+            )
     return [*lines, ""]
 
 
@@ -147,7 +195,9 @@ def main() -> None:
         lines += [f"Not shipped yet, so not in these tables: {', '.join(sorted(set(missing)))}.", ""]
     lines += [summary_markdown(summarize(rows), title="Summary").replace("# Summary", "## Summary"), ""]
     if cfg is not None:
-        lines += blackout_table(rows, cfg)
+        bounds = instance_bounds(cfg)
+        lines += targets_section(rows, bounds)
+        lines += blackout_table(rows, bounds)
     for name, file in plots.items():
         lines += [f"![{name}]({file.relative_to(args.out.parent).as_posix()})", ""]
     if gifs:
