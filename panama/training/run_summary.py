@@ -69,6 +69,7 @@ def summarize(run: Path) -> list[dict[str, Any]]:
     events = read_events(run)
     starts = {e["stage"]: e for e in events if e["event"] == "stage_start"}
     grads = {e["stage"]: e for e in events if e["event"] == "graduated"}
+    spent = {e["stage"]: e for e in events if e["event"] == "budget_spent"}
     evals = read_scalar(run, "eval/success")
     heldout = read_scalar(run, "eval/heldout_success")
     stages = read_scalar(run, "eval/stage")
@@ -78,14 +79,15 @@ def summarize(run: Path) -> list[dict[str, Any]]:
     for k, start in sorted(starts.items()):
         mine = [v for (s, v), (_, st) in zip(evals, stages, strict=False) if int(st) == k]
         held = [v for (s, v), (_, st) in zip(heldout, stages, strict=False) if int(st) == k]
-        g, following = grads.get(k), starts.get(k + 1)
-        stop = g or following or end
-        outcome = "graduated" if g else ("budget" if following else "open")
-        # learning steps are cumulative: those of the stage before, at its graduation or when
-        # its budget ran out (the last logged count then)
-        before = (grads[k - 1]["updates"] if k - 1 in grads
-                  else _value_at(updates, start["agent_steps"], 0.0))
-        last_updates = g["updates"] if g else max(
+        # a stage left on its budget: its budget_spent event, or (runs from before that event)
+        # the next stage's start
+        g, left = grads.get(k), spent.get(k) or starts.get(k + 1)
+        stop = g or left or end
+        outcome = "graduated" if g else ("budget" if left else "open")
+        # learning steps are cumulative: those of the stage before, at its end
+        ended = grads.get(k - 1) or spent.get(k - 1)
+        before = ended["updates"] if ended else _value_at(updates, start["agent_steps"], 0.0)
+        last_updates = stop["updates"] if "updates" in stop else max(
             _value_at(updates, stop["agent_steps"], 0.0), before)
         rows.append(
             {

@@ -22,6 +22,7 @@ from panama.env import make_env
 from panama.training import Trainer, load_policy
 from panama.training.checkpoint import load_checkpoint
 from panama.training.curriculum import greedy_evaluation
+from panama.training.run_summary import summarize
 
 
 def run_train(tmp: Path, *overrides: str, timeout: int = 180) -> subprocess.CompletedProcess:
@@ -235,3 +236,23 @@ def test_errors_in_the_loop_shut_workers_down(tmp_path: Path, monkeypatch):
         trainer.run()
     assert not multiprocessing.active_children()
     assert (tmp_path / "run" / "last.pt").is_file()
+
+
+def test_a_stage_out_of_budget_moves_on_and_says_so(tmp_path: Path):
+    # no demonstrations and an evaluation interval past the budget: stage 0 cannot graduate
+    cfg = compose_train("experiment=smoke", "demos.enabled=false", "total_agent_steps=0",
+                        "curriculum.stop_stage=-1", "curriculum.max_stage_agent_steps=512",
+                        "curriculum.advance_on_budget=true",
+                        "curriculum.eval_interval_agent_steps=100000")
+    state = Trainer(cfg, tmp_path / "run").run()
+    records = [json.loads(line) for line in (tmp_path / "run" / "events.jsonl").open()]
+    events = [r["event"] for r in records]
+    assert events == ["stage_start", "budget_spent", "stage_start", "run_end"]
+    spent = records[1]
+    assert spent["stage"] == 0 and spent["stage_agent_steps"] >= 512
+    assert records[2]["agent_steps"] == spent["agent_steps"]  # stage 1 starts where 0 ended
+    assert records[3]["reason"] == "budget" and state.stage == 1 and not state.graduations
+    rows = summarize(tmp_path / "run")
+    assert [r["outcome"] for r in rows] == ["budget", "open"]  # the last stage: the run ended
+    assert rows[0]["agent_steps"] == spent["agent_steps"] and rows[0]["updates"] == spent["updates"]
+    assert rows[1]["agent_steps"] == records[3]["agent_steps"] - spent["agent_steps"]
