@@ -3,8 +3,8 @@
     python benchmarks/keep_run.py /work/runs/full-1 docs/runs/2026-12-15-curriculum
 
 Kept: ``config.yaml``, ``git_revision.txt``, ``events.jsonl``, the ``eval/`` and ``pretrain/``
-CSV scalars (for re-plotting with ``learning_curve.py``), ``last.pt`` whole (the run continues
-from it with ``resume=``), and each ``stage<k>.pt`` without its optimizer and target network
+CSV scalars and ``train/updates`` (for re-plotting with ``learning_curve.py``), ``last.pt``
+whole (the run continues from it with ``resume=``), and each ``stage<k>.pt`` without its optimizer and target network
 (a policy file ``load_policy`` reads: ~0.7 MB instead of 2.7 MB). Never the replay buffer.
 """
 
@@ -33,6 +33,11 @@ def keep(run: Path, dest: Path) -> list[Path]:
         if src.is_dir():
             shutil.copytree(src, dest / "csv" / "scalars" / group, dirs_exist_ok=True)
             written += sorted((dest / "csv" / "scalars" / group).glob("*.csv"))
+    # the learning-step count, for the stage rows of runs whose stages end without graduating
+    updates = run / "csv" / "scalars" / "train" / "updates.csv"
+    if updates.is_file():
+        (dest / "csv" / "scalars" / "train").mkdir(parents=True, exist_ok=True)
+        written.append(Path(shutil.copy2(updates, dest / "csv" / "scalars" / "train")))
     for stage in sorted(run.glob("stage*.pt")):
         payload = load_checkpoint(stage)
         policy = policy_payload(stage) | {k: payload[k] for k in RUN_KEYS if k in payload}
