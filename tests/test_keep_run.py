@@ -1,0 +1,43 @@
+"""benchmarks/keep_run.py keeps what a run's summary needs and strips its stage checkpoints."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import torch
+from test_pretrained import _run_dir
+
+from panama.pretrained.ship import POLICY_KEYS
+from panama.training.run_summary import summarize
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _keep_module():
+    spec = importlib.util.spec_from_file_location("keep_run", REPO / "benchmarks" / "keep_run.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_kept_run_summarizes_like_the_run_and_keeps_no_optimizer(tmp_path: Path):
+    run = _run_dir(tmp_path)
+    scalars = run / "csv" / "scalars"
+    for group in ("eval", "train", "episode"):
+        (scalars / group).mkdir(parents=True)
+    (scalars / "eval" / "success.csv").write_text("400,0.93\n")
+    (scalars / "eval" / "stage.csv").write_text("400,0\n")
+    (scalars / "train" / "updates.csv").write_text("100,5\n400,50\n")
+    (scalars / "train" / "loss.csv").write_text("100,0.5\n")
+    (scalars / "episode" / "length.csv").write_text("1,1\n")
+    dest = tmp_path / "kept"
+    written = _keep_module().keep(run, dest)
+    assert repr(summarize(dest)) == repr(summarize(run))  # repr: NaN (no held-out) equals NaN
+    kept = {p.relative_to(dest).as_posix() for p in written}
+    assert kept == {"config.yaml", "git_revision.txt", "events.jsonl", "stage0.pt", "stage1.pt",
+                    "stage10.pt", "csv/scalars/eval/success.csv", "csv/scalars/eval/stage.csv",
+                    "csv/scalars/train/updates.csv"}
+    assert not (dest / "csv" / "scalars" / "train" / "loss.csv").exists()
+    payload = torch.load(dest / "stage10.pt", weights_only=True)
+    assert set(payload) <= {*POLICY_KEYS, "state", "config"} and "optimizer" not in payload
