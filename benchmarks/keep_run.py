@@ -4,8 +4,9 @@
 
 Kept: ``config.yaml``, ``git_revision.txt``, ``events.jsonl``, the ``eval/`` and ``pretrain/``
 CSV scalars and ``train/updates`` (for re-plotting with ``learning_curve.py``), ``last.pt``
-whole (the run continues from it with ``resume=``), and each ``stage<k>.pt`` without its optimizer and target network
-(a policy file ``load_policy`` reads: ~0.7 MB instead of 2.7 MB). Never the replay buffer.
+whole (the run continues from it with ``resume=``), and each ``stage<k>.pt`` without its
+optimizer and target network (a policy file ``load_policy`` reads: ~0.7 MB instead of 2.7 MB).
+Never the replay buffer.
 """
 
 from __future__ import annotations

@@ -102,8 +102,14 @@ def _pct(x: float) -> str:
     return "–" if np.isnan(x) else f"{100 * x:.0f}%"
 
 
-def _ratio(x: float) -> str:
+def _two(x: float) -> str:
     return "–" if np.isnan(x) else f"{x:.2f}"
+
+
+def _success(rows: list, policy: str, map_name: str, n: int) -> float:
+    """Share of ``policy``'s runs on (map, N) that solved their instance; NaN without runs."""
+    got = [r.solved for r in rows if r.map == map_name and r.agents == n and r.policy == policy]
+    return float(np.mean(got)) if got else float("nan")
 
 
 def targets_section(rows: list, bounds: dict[str, tuple[str, int, float]]) -> list[str]:
@@ -121,17 +127,14 @@ def targets_section(rows: list, bounds: dict[str, tuple[str, int, float]]) -> li
     by_key = {key: lb for key, (_m, _n, lb) in bounds.items()}
     for map_name in wh:
         for n in sorted({r.agents for r in rows if r.map == map_name}):
-            def success(policy: str, n: int = n, map_name: str = map_name) -> float:
-                got = [r.solved for r in rows
-                       if r.map == map_name and r.agents == n and r.policy == policy]
-                return float(np.mean(got)) if got else float("nan")
             raw = paired_tradeoff(rows, "panama", "panama_net", map_name, n, by_key)
             cs = paired_tradeoff(rows, "panama_cs", "panama_net_cs", map_name, n, by_key)
             lines.append(
-                f"| {n} | {_pct(success('panama'))} | {_pct(success('panama_cs'))} | {raw.pairs} "
-                f"| {_ratio(raw.blackout_ratio)} | {_ratio(raw.makespan_ratio)} "
-                f"| {_pct(raw.avoidable_cut)} | {cs.pairs} | {_ratio(cs.blackout_ratio)} "
-                f"| {_ratio(cs.makespan_ratio)} |"
+                f"| {n} | {_pct(_success(rows, 'panama', map_name, n))} "
+                f"| {_pct(_success(rows, 'panama_cs', map_name, n))} | {raw.pairs} "
+                f"| {_two(raw.blackout_ratio)} | {_two(raw.makespan_ratio)} "
+                f"| {_pct(raw.avoidable_cut)} | {cs.pairs} | {_two(cs.blackout_ratio)} "
+                f"| {_two(cs.makespan_ratio)} |"
             )
     return [*lines, ""]
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 from pathlib import Path
 
 import torch
@@ -22,18 +23,23 @@ def _keep_module():
 
 
 def test_kept_run_summarizes_like_the_run_and_keeps_no_optimizer(tmp_path: Path):
-    run = _run_dir(tmp_path)
+    run = _run_dir(tmp_path)  # stage 0 graduated at 400 agent-steps (50 learning steps)
+    with (run / "events.jsonl").open("a") as f:  # stage 1 left on its budget at 900
+        f.write(json.dumps({"event": "stage_start", "agent_steps": 900, "wall_s": 300.0,
+                            "stage": 2, "name": "S2"}) + "\n")
     scalars = run / "csv" / "scalars"
     for group in ("eval", "train", "episode"):
         (scalars / group).mkdir(parents=True)
     (scalars / "eval" / "success.csv").write_text("400,0.93\n")
     (scalars / "eval" / "stage.csv").write_text("400,0\n")
-    (scalars / "train" / "updates.csv").write_text("100,5\n400,50\n")
+    (scalars / "train" / "updates.csv").write_text("100,5\n400,50\n900,90\n")
     (scalars / "train" / "loss.csv").write_text("100,0.5\n")
     (scalars / "episode" / "length.csv").write_text("1,1\n")
     dest = tmp_path / "kept"
     written = _keep_module().keep(run, dest)
-    assert repr(summarize(dest)) == repr(summarize(run))  # repr: NaN (no held-out) equals NaN
+    rows = summarize(dest)
+    assert repr(rows) == repr(summarize(run))  # repr: NaN (no held-out) equals NaN
+    assert (rows[1]["outcome"], rows[1]["updates"]) == ("budget", 40)  # from train/updates
     kept = {p.relative_to(dest).as_posix() for p in written}
     assert kept == {"config.yaml", "git_revision.txt", "events.jsonl", "stage0.pt", "stage1.pt",
                     "stage10.pt", "csv/scalars/eval/success.csv", "csv/scalars/eval/stage.csv",

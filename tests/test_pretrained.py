@@ -27,21 +27,27 @@ def _checkpoint(path: Path, seed: int) -> None:
     torch.save(payload, path)
 
 
-def _run_dir(tmp_path: Path) -> Path:
-    run = tmp_path / "run"
+def _write_run(run: Path, stages: tuple[int, ...], config: str, revision: str,
+               events: list[dict]) -> Path:
+    """A run dir with one checkpoint per stage in ``stages``, its config, revision and events."""
     run.mkdir()
-    for k in (0, 1, 10):  # stage10 sorts after stage1 by number, not by text
+    for k in stages:
         _checkpoint(run / f"stage{k}.pt", seed=k)
-    (run / "config.yaml").write_text("seed: 0\n")
-    (run / "git_revision.txt").write_text("abc123\n")
+    (run / "config.yaml").write_text(config)
+    (run / "git_revision.txt").write_text(revision + "\n")
+    (run / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in events))
+    return run
+
+
+def _run_dir(tmp_path: Path) -> Path:
     events = [
         {"event": "stage_start", "agent_steps": 0, "wall_s": 0.0, "stage": 0, "name": "S0"},
         {"event": "graduated", "agent_steps": 400, "wall_s": 120.0, "stage": 0, "name": "S0",
          "success": 0.93, "heldout_success": 0.9, "updates": 50},
         {"event": "stage_start", "agent_steps": 400, "wall_s": 121.0, "stage": 1, "name": "S1"},
     ]
-    (run / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in events))
-    return run
+    # stage10 sorts after stage1 by number, not by text
+    return _write_run(tmp_path / "run", (0, 1, 10), "seed: 0\n", "abc123", events)
 
 
 def test_empty_registry_names_what_is_shipped(tmp_path: Path):
@@ -109,17 +115,12 @@ def test_a_shipped_name_wins_over_a_folder_of_that_name(name: str, tmp_path: Pat
 
 def test_a_policy_continued_from_an_earlier_run_lists_both_runs_stages(tmp_path: Path):
     earlier = _run_dir(tmp_path)  # stage 0 graduated, stage 1 started
-    later = tmp_path / "later"
-    later.mkdir()
-    _checkpoint(later / "stage1.pt", seed=5)
-    (later / "config.yaml").write_text("init_from: x\n")
-    (later / "git_revision.txt").write_text("def456\n")
     events = [
         {"event": "stage_start", "agent_steps": 0, "wall_s": 0.0, "stage": 1, "name": "S1"},
         {"event": "graduated", "agent_steps": 300, "wall_s": 60.0, "stage": 1, "name": "S1",
          "success": 0.91, "heldout_success": 0.9, "updates": 30},
     ]
-    (later / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in events))
+    later = _write_run(tmp_path / "later", (1,), "init_from: x\n", "def456", events)
     ship(later, "both", dest=tmp_path, earlier=earlier)
     card = pretrained.card("both", tmp_path)
     assert [(s["stage"], s["run"], s["graduated"]) for s in card["stages"]] == [

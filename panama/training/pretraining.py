@@ -52,9 +52,10 @@ def store_demonstrations(
 
     ``start_policy`` given: ``demos.recovery_episodes`` episodes that start where that greedy
     policy leaves an instance (its deadlocks included), instead of ``demos.episodes`` from fresh
-    resets (``episodes`` overrides either count). Made in chunks of at most ``chunk_agent_steps`` agent-steps (counted at max_steps):
-    observations take ~7 KB per agent-step in float32 before the compact encoding, so the whole
-    set is never in memory at once. Each chunk's env draws its own map pool.
+    resets (``episodes`` overrides either count). Made in chunks of at most
+    ``chunk_agent_steps`` agent-steps (counted at max_steps): observations take ~7 KB per
+    agent-step in float32 before the compact encoding, so the whole set is never in memory at
+    once. Each chunk's env draws its own map pool.
     """
     d, a = cfg.demos, cfg.algo
     recovery = start_policy is not None

@@ -158,14 +158,13 @@ class Trainer:
                 self.logger.event("interrupted", self.state.agent_steps, stage=k)
                 return
             advance = outcome == "graduated" or (outcome == "budget" and cur.advance_on_budget)
-            if outcome == "budget" and advance and k < cur.last_stage:
-                # the stage ends without graduating; say so where the run's history is read
-                self.logger.event("budget_spent", self.state.agent_steps, stage=k,
-                                  stage_agent_steps=self.state.stage_agent_steps,
-                                  updates=self.state.updates)
             if not advance or k >= cur.last_stage:
                 self.logger.event("run_end", self.state.agent_steps, reason=outcome, stage=k)
                 return
+            if outcome == "budget":  # moving on without graduating: the run's history says so
+                self.logger.event("budget_spent", self.state.agent_steps, stage=k,
+                                  stage_agent_steps=self.state.stage_agent_steps,
+                                  updates=self.state.updates)
             self._next_stage()
 
     def _next_stage(self) -> None:
