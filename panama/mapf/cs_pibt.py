@@ -21,8 +21,9 @@ import numba
 import numpy as np
 
 # The shield's stall fallback (panama.models.shield; docs/deployment.md): on
-# warehouse-10-20-10-2-1 (3 MovingAI scenarios, run 2's warehouse graduate) success at N = 32 / 64 rose
-# from 1/3 / 0/3 (published CS-PIBT, 0) to 3/3 / 3/3, with the lowest makespan of 2, 4, 8, 16.
+# warehouse-10-20-10-2-1 (3 MovingAI scenarios, run 2's warehouse graduate) success at
+# N = 32 / 64 rose from 1/3 / 0/3 (published CS-PIBT, 0) to 3/3 / 3/3, with the lowest makespan
+# of 2, 4, 8, 16.
 STALL_STEPS = 2
 
 

@@ -48,9 +48,12 @@ def policy_payload(checkpoint: Path) -> dict[str, Any]:
     return {k: payload[k] for k in POLICY_KEYS if k in payload} | {FORMAT_MARKER_KEY: FORMAT_MARKER}
 
 
+def _text(path: Path, missing: str = "") -> str:
+    return path.read_text() if path.is_file() else missing
+
+
 def _revision(run: Path) -> str:
-    revision = run / "git_revision.txt"
-    return revision.read_text().strip() if revision.is_file() else "unknown"
+    return _text(run / "git_revision.txt", "unknown").strip()
 
 
 def make_card(run: Path, checkpoint: Path, earlier: Path | None = None) -> dict[str, Any]:
@@ -60,21 +63,19 @@ def make_card(run: Path, checkpoint: Path, earlier: Path | None = None) -> dict[
     ``curriculum.start_stage=k``): its stages before k lead the table, and its revision and
     config are kept under ``earlier``.
     """
-    config = run / "config.yaml"
     stages = summarize(run)
     card: dict[str, Any] = {
         "source_checkpoint": checkpoint.name,
         "git_revision": _revision(run),
-        "config": config.read_text() if config.is_file() else "",
+        "config": _text(run / "config.yaml"),
         "stages": stages,
     }
     if earlier is not None:
         first = min((s["stage"] for s in stages), default=0)
         before = [s | {"run": earlier.name} for s in summarize(earlier) if s["stage"] < first]
         card["stages"] = before + [s | {"run": run.name} for s in stages]
-        old_config = earlier / "config.yaml"
         card["earlier"] = {"run": earlier.name, "git_revision": _revision(earlier),
-                           "config": old_config.read_text() if old_config.is_file() else ""}
+                           "config": _text(earlier / "config.yaml")}
     return card
 
 
