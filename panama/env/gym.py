@@ -20,11 +20,11 @@ from typing import Any, ClassVar
 
 import gymnasium
 import numpy as np
-import torch
 from gymnasium import spaces
 from tensordict import TensorDictBase
 
 from panama import keys
+from panama.env.actions import index_actions
 from panama.env.config import EnvConfig
 from panama.env.env import PanamaEnv
 
@@ -75,8 +75,8 @@ class PanamaGymEnv(gymnasium.Env):
         if self._td is None:
             raise RuntimeError("call reset() first")
         td = self._td.clone(recurse=False)
-        td[keys.ACTION] = torch.as_tensor(np.asarray(action), dtype=torch.int64,
-                                          device=self.env.device).reshape(-1)
+        td[keys.ACTION] = index_actions(action, self.env.group_map[keys.AGENTS],
+                                        self.env.device)
         nxt = self.env.step(td)[keys.NEXT]
         self._td = nxt
         reward = nxt[keys.REWARD].squeeze(-1)

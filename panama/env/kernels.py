@@ -54,7 +54,10 @@ def _move_phase(cell, action, rank, goal, map_id, moves, paths, plan, tiebreak, 
         base = map_id[b] * hw
         c = cell[b]
         for i in range(n):
-            target[i] = moves[(base + c[i]) * 5 + action[b, i]]
+            a = action[b, i]
+            if a < 0 or a > 4:  # checked where actions enter the env; kept for direct callers
+                raise ValueError("move_phase: an action is outside 0..4")
+            target[i] = moves[(base + c[i]) * 5 + a]
             occ[c[i]] = i
         for i in range(n):
             occupant[i] = occ[target[i]]

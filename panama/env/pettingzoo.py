@@ -24,13 +24,12 @@ import functools
 from typing import Any, ClassVar
 
 import numpy as np
-import torch
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from tensordict import TensorDictBase
 
 from panama import keys
-from panama.env.actions import NUM_ACTIONS
+from panama.env.actions import NUM_ACTIONS, index_actions
 from panama.env.config import EnvConfig
 from panama.env.env import PanamaEnv
 
@@ -96,12 +95,13 @@ class PanamaParallelEnv(ParallelEnv):
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         if self._td is None or not self.agents:
             raise RuntimeError("call reset() first (the episode has ended)")
-        action = torch.zeros(len(self.possible_agents), dtype=torch.int64)  # 0 = stay
-        for i, agent in enumerate(self.possible_agents):
-            if agent in actions:
-                action[i] = int(actions[agent])
+        unknown = sorted(set(actions) - set(self.possible_agents), key=str)
+        if unknown:
+            raise ValueError(f"actions for unknown agents {unknown}; the agents are "
+                             f"{self.possible_agents[0]} ... {self.possible_agents[-1]}")
+        values = [actions.get(agent, 0) for agent in self.possible_agents]  # 0 = stay
         td = self._td.clone(recurse=False)
-        td[keys.ACTION] = action.to(self.env.device)
+        td[keys.ACTION] = index_actions(values, self.possible_agents, self.env.device)
         nxt = self.env.step(td)[keys.NEXT]
         self._td = nxt
         reward = nxt[keys.REWARD].squeeze(-1).cpu().numpy()
