@@ -24,6 +24,17 @@ def movingai_dir() -> Path:
     return root
 
 
+@pytest.fixture(scope="session")
+def pogema_dir() -> Path:
+    """``../shared/pogema-benchmark`` (or $PANAMA_POGEMA_DIR): the POGEMA benchmark's instances
+    with published results, for evaluation tests only; the test skips when it is absent."""
+    env = os.environ.get("PANAMA_POGEMA_DIR")
+    root = Path(env) if env else REPO.parent / "shared" / "pogema-benchmark"
+    if not (root / "published.csv").is_file():
+        pytest.skip(f"POGEMA benchmark files not found at {root}")
+    return root
+
+
 CORRIDOR = """
 .....
 """

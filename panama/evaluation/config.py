@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from panama.evaluation.benchmark.config import BenchmarkConfig
 from panama.mapf.cs_pibt import STALL_STEPS
 from panama.utils.ray_runtime import RayConfig
 from panama.utils.validate import require_in, require_int, require_number, require_range
@@ -98,6 +99,10 @@ class EvalConfig:
         animations: number of GIF animations (first instances, first seed, one per policy).
         animation_max_frames: longest GIF (later steps are subsampled).
         out_dir: where results go; ``None`` = the current directory (Hydra's run dir).
+        benchmark: a benchmark with published results (``benchmark=pogema``): its suites'
+            instances replace ``scenarios``/``instances``/``agents``, each suite runs at its
+            own horizon (``max_steps`` is ignored) and the results are compared with the
+            published solvers (:mod:`panama.evaluation.benchmark`); ``None`` = a plain run.
         resume: the run dir of an interrupted evaluation: its finished jobs (journaled under
             ``partial/`` as they finished) are kept and only the others run; the complete
             results go to ``out_dir`` (which may be that same dir). Jobs count as the same
@@ -129,6 +134,7 @@ class EvalConfig:
     animations: int = 1
     animation_max_frames: int = 200
     out_dir: str | None = None
+    benchmark: BenchmarkConfig | None = None
     resume: str | None = None
 
     def __post_init__(self) -> None:
@@ -136,6 +142,12 @@ class EvalConfig:
             self.instances = InstancesConfig(**self.instances)
         if isinstance(self.ray, dict):
             self.ray = RayConfig(**self.ray)
+        if isinstance(self.benchmark, dict):
+            self.benchmark = BenchmarkConfig(**self.benchmark)
+        if self.benchmark is not None and (self.scenarios or self.instances.family):
+            raise ValueError(
+                "benchmark= brings its own instances: drop scenarios= and instances.family="
+            )
         require_in("executor", self.executor, EXECUTORS)
         names = ([self.policy] if self.policy else []) + [str(p) for p in _as_list(self.policies)]
         self.policies = list(dict.fromkeys(names)) or ["pibt"]

@@ -23,6 +23,7 @@ from panama.env import EnvConfig, FixedInstances, PanamaEnv, keys
 from panama.evaluation.instances import Instance
 from panama.evaluation.types import Outcome, PolicySpec, Settings
 from panama.models.shield import CSPIBTShield
+from panama.utils.warmup import warm_up
 
 Policy = Callable[[Any], Any]  # TensorDict with observations -> TensorDict with ("agents","action")
 
@@ -128,15 +129,25 @@ def run_env_policy(
 ) -> list[Outcome]:
     """Roll out ``spec`` (``random``, a checkpoint, a shielded checkpoint) on a batch of
     same-map, same-N instances."""
-    if spec.kind in ("checkpoint", "shielded"):
-        policy, base = load_policy_checkpoint(spec.target, settings.device)
+    learned = spec.kind in ("checkpoint", "shielded")
+    if learned:
+        net, base = load_policy_checkpoint(spec.target, settings.device)
     else:
-        policy, base = RandomPolicy(settings.seed), EnvConfig()
+        base = EnvConfig()
+
+    def episode(todo: Sequence[Instance], steps: int) -> tuple[list[np.ndarray], float]:
+        # a fresh random policy each time: a warm-up draws none of the run's numbers
+        policy = net if learned else RandomPolicy(settings.seed)
+        env = instance_env(base, todo, dataclasses.replace(settings, max_steps=steps))
+        shielded = spec.kind == "shielded"
+        act = CSPIBTShield(policy, env, settings.shield_stall_steps) if shielded else policy
+        return rollout(env, act, todo, settings.seed)
+
     try:
-        env = instance_env(base, instances, settings)
-        if spec.kind == "shielded":
-            policy = CSPIBTShield(policy, env, settings.shield_stall_steps)
-        paths, wall = rollout(env, policy, instances, settings.seed)
+        # two steps first, once per process: numba compiles the env's (and the shield's)
+        # kernels at their first call, which is no part of an episode's time
+        warm_up(("rollout", spec.kind, settings.device), lambda: episode(instances[:1], 2))
+        paths, wall = episode(instances, settings.max_steps)
     except Exception as exc:  # a crashing policy fails its instances, not the run
         msg = f"{type(exc).__name__}: {exc}"
         return [Outcome(i.starts[None].astype(np.int64), 0.0, error=msg) for i in instances]

@@ -129,6 +129,23 @@ class _Anytime:
             self.tick()
         return False
 
+    def refine_fixed(
+        self, config: RefineConfig, steps: int, seed: int, max_steps: int | None
+    ) -> None:
+        """Exactly ``steps`` refiner steps and no search: the same work at any machine speed."""
+        search = self.search
+        assert search.goal_node is not None
+        refiner = self.refiner = Refiner(
+            search.p,
+            search.solution(),
+            seed=seed,
+            makespan_objective=search.makespan_obj,
+            max_makespan=max_steps,
+            config=config,
+        )
+        for _ in range(steps):
+            refiner.step()
+
 
 def warmup() -> None:
     """Compile (or load from numba's cache) every kernel once per process, off the clock."""
@@ -170,6 +187,7 @@ def plan_lacam(
     max_nodes: int | None = None,
     refine: bool | RefineConfig = True,
     checkpoints_s: Sequence[float] = (),
+    refine_steps: int | None = None,
 ) -> PlanResult:
     """LaCAM*: first solution fast, then improve it until ``time_limit_s`` or proven optimal.
 
@@ -188,6 +206,10 @@ def plan_lacam(
             (:class:`~panama.mapf.refine.RefineConfig`; True = its defaults, False = the search
             alone). With the makespan objective the refiner lowers the sum of loss at a
             makespan that never grows.
+        refine_steps: a work budget instead of a clock: after the first solution, exactly this
+            many refiner steps (no search), so the plan is the same on a busy or an idle
+            machine (``time_limit_s`` still bounds the search for the first solution). Needs
+            ``anytime`` and ``refine``; None = refine until ``time_limit_s``.
         checkpoints_s: times (s after the call) at which to record the best plan so far, in
             ``info["checkpoints"]``: dicts with ``t_s``, ``makespan``, ``soc``, ``sum_of_loss``
             and ``configs`` ((T+1, N) int32 vertices, None before the first solution).
@@ -224,8 +246,13 @@ def plan_lacam(
     run = _Anytime(search, problem, t0, checkpoints_s)
     exhausted = search.search(deadline, t0, max_nodes, pause_at_first=True)
     run.tick()
+    if refine_steps is not None and (config is None or not anytime):
+        raise ValueError("refine_steps needs anytime=True and a refiner (refine=True)")
     if anytime and search.goal_node is not None and not exhausted:
-        if config is None:
+        if refine_steps is not None:
+            run.refine_fixed(config, int(refine_steps), seed, max_steps)  # type: ignore[arg-type]
+            info.update(run.refiner.stats() if run.refiner is not None else {})
+        elif config is None:
             exhausted = run.search_only(deadline, max_nodes)
         else:
             exhausted = run.refine_and_search(config, deadline, max_nodes, seed, max_steps)

@@ -69,7 +69,7 @@ def _policy_colors(rows: Sequence[Any]) -> dict[str, Any]:
     return {p: cmap(k % 10) for k, p in enumerate(sorted({r.policy for r in rows}))}
 
 
-def _n_axis(ax: Any, ns: Sequence[int]) -> None:
+def n_axis(ax: Any, ns: Sequence[int]) -> None:
     from matplotlib.ticker import FixedLocator, NullLocator, ScalarFormatter
 
     ax.set_xscale("log", base=2)
@@ -79,7 +79,7 @@ def _n_axis(ax: Any, ns: Sequence[int]) -> None:
     ax.set_xlabel("agents N")
 
 
-def _save(fig: Any, axes: np.ndarray, file: Path) -> Path:
+def save_panels(fig: Any, axes: np.ndarray, file: Path) -> Path:
     handles, labels = axes[0, 0].get_legend_handles_labels()
     for ax in axes.flat[1:]:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
@@ -125,14 +125,14 @@ def plot_vs_n(
                     color=color[policy],
                     **_style(net, both, bound),
                 )
-            _n_axis(ax, sorted({int(r.agents) for r in rows}))
+            n_axis(ax, sorted({int(r.agents) for r in rows}))
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
             if row_i == 0:
                 ax.set_title(map_name, fontsize=10)
             if value == "solved":
                 ax.set_ylim(-0.05, 1.05)
-    return _save(fig, axes, file)
+    return save_panels(fig, axes, file)
 
 
 def plot_sinr_tradeoff(rows: Sequence[Any], file: Path) -> Path:
@@ -174,7 +174,7 @@ def plot_sinr_tradeoff(rows: Sequence[Any], file: Path) -> Path:
             ax.grid(alpha=0.3)
             if row_i == 0:
                 ax.set_title(map_name, fontsize=10)
-    return _save(fig, axes, file)
+    return save_panels(fig, axes, file)
 
 
 def plot_results(

@@ -219,3 +219,18 @@ def test_required_instances_within_30s(movingai_dir, scen, n):
     res = plan_lacam(grid, inst.starts, inst.goals, time_limit_s=30.0, seed=0, anytime=False)
     assert res.solved and res.first_solution_s < 30.0
     assert validate_solution(grid, inst.starts, inst.goals, res.paths).ok
+
+
+def test_a_refine_step_budget_gives_the_same_plan_at_any_speed() -> None:
+    """``refine_steps`` replaces the clock after the first solution: two runs, one with a
+    generous and one with a tight time limit, return the same plan and step count."""
+    blocked = np.zeros((6, 6), dtype=bool)
+    starts = np.array([[0, 0], [0, 5], [5, 0], [5, 5], [2, 2], [3, 3]])
+    goals = starts[[3, 2, 1, 0, 5, 4]]
+    a = plan_lacam(blocked, starts, goals, time_limit_s=30.0, refine_steps=50, seed=1)
+    b = plan_lacam(blocked, starts, goals, time_limit_s=5.0, refine_steps=50, seed=1)
+    assert a.solved and b.solved
+    np.testing.assert_array_equal(a.paths, b.paths)
+    assert a.info["refine_steps"] == b.info["refine_steps"] == 50
+    with pytest.raises(ValueError, match="refine_steps needs anytime=True"):
+        plan_lacam(blocked, starts, goals, anytime=False, refine_steps=5)
