@@ -1,4 +1,10 @@
-"""LaCAM*: optimal on tiny instances (by brute force), valid everywhere, fast on MovingAI."""
+"""LaCAM*: optimal on tiny instances (by brute force), valid everywhere, solves MovingAI instances.
+
+What a search finds never depends on the machine's speed here: searches that must prove
+optimality get a limit they never reach (they end when the space is exhausted), MovingAI
+instances a ``refine_steps`` budget, and clock-limited runs are checked only for what holds at
+any speed. How fast the first solution comes is measured by ``benchmarks/bench_planners.py``.
+"""
 
 import heapq
 import itertools
@@ -26,6 +32,9 @@ POCKET = parse_ascii("""
 .....
 """)
 SWAP_STARTS, SWAP_GOALS = np.array([[1, 0], [1, 4]]), np.array([[1, 4], [1, 0]])
+
+
+UNREACHED_S = 300.0  # a time limit the tiny searches never reach: they end by exhausting the space
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -88,7 +97,7 @@ def tiny_instance(seed: int):
 
 
 def test_pocket_swap_is_solved_optimally():
-    res = plan_lacam(POCKET, SWAP_STARTS, SWAP_GOALS, time_limit_s=10.0, seed=0, objective="soc")
+    res = plan_lacam(POCKET, SWAP_STARTS, SWAP_GOALS, time_limit_s=UNREACHED_S, objective="soc")
     assert res.solved and res.info["optimal"] and res.info["objective"] == "sum_of_loss"
     assert validate_solution(POCKET, SWAP_STARTS, SWAP_GOALS, res.paths).ok
     assert res.info["cost"] == 11 == sum_of_costs(res.paths, SWAP_GOALS)
@@ -104,16 +113,16 @@ def test_makespan_objective():
     """)
     starts, goals = np.array([[1, 0], [1, 2], [2, 1]]), np.array([[1, 2], [1, 0], [0, 1]])
     optimum = brute_force(grid, starts, goals, "makespan")
-    res = plan_lacam(grid, starts, goals, objective="makespan", time_limit_s=10.0)
+    res = plan_lacam(grid, starts, goals, objective="makespan", time_limit_s=UNREACHED_S)
     assert res.solved and res.info["optimal"] and res.makespan == res.info["cost"] == optimum
     assert validate_solution(grid, starts, goals, res.paths).ok
 
 
 def test_infeasible_instance_is_proven_infeasible():
     grid = parse_ascii("...")  # two agents cannot pass each other in a dead-end corridor
-    res = plan_lacam(grid, [[0, 0], [0, 2]], [[0, 2], [0, 0]], time_limit_s=10.0)
+    res = plan_lacam(grid, [[0, 0], [0, 2]], [[0, 2], [0, 0]], time_limit_s=UNREACHED_S)
     assert not res.solved and res.info["reason"] == "proven infeasible"
-    assert res.paths.shape == (1, 2, 2) and res.wall_s < 5.0
+    assert res.paths.shape == (1, 2, 2)
 
 
 def test_first_solution_only_and_max_steps():
@@ -124,14 +133,19 @@ def test_first_solution_only_and_max_steps():
 
 
 def test_time_limit_is_honoured():
+    # The clock is the point here, so only its bound is asserted, with room for a busy machine
+    # (the limit is checked between slices of work); what is found in 0.4 s depends on the speed.
     grid = GridMap(np.random.default_rng(1).random((24, 24)) < 0.2)
     starts, goals = sample_instance(grid, 60, np.random.default_rng(2))
     t0 = time.perf_counter()
     res = plan_lacam(grid, starts, goals, time_limit_s=0.4, seed=0)
     elapsed = time.perf_counter() - t0
-    assert elapsed < 1.5 and res.wall_s < 1.5
-    assert res.solved and validate_solution(grid, starts, goals, res.paths).ok
-    assert res.info["cost"] <= res.info["first_cost"]  # the anytime phase never gets worse
+    assert res.wall_s <= elapsed < 0.4 + 5.0
+    if res.solved:
+        assert validate_solution(grid, starts, goals, res.paths).ok
+        assert res.info["cost"] <= res.info["first_cost"]  # the anytime phase never gets worse
+    else:
+        assert res.info["reason"] == "time limit"
 
 
 def test_node_limit():
@@ -143,7 +157,7 @@ def test_node_limit():
 
 def test_network_aware_variant_keeps_the_optimum():
     sinr = np.random.default_rng(0).random(POCKET.shape)
-    res = plan_lacam_net(POCKET, SWAP_STARTS, SWAP_GOALS, sinr=sinr, time_limit_s=10.0)
+    res = plan_lacam_net(POCKET, SWAP_STARTS, SWAP_GOALS, sinr=sinr, time_limit_s=UNREACHED_S)
     assert res.solved and res.info["optimal"] and res.info["cost"] == 11
     assert res.info["planner"] == "lacam_net"
 
@@ -153,7 +167,7 @@ def test_network_aware_variant_keeps_the_optimum():
 def test_tiny_random_instances_match_brute_force(seed, objective):
     grid, starts, goals = tiny_instance(seed)
     optimum = brute_force(grid, starts, goals, objective)
-    res = plan_lacam(grid, starts, goals, time_limit_s=5.0, seed=seed, objective=objective)
+    res = plan_lacam(grid, starts, goals, time_limit_s=UNREACHED_S, seed=seed, objective=objective)
     if optimum is None:
         assert not res.solved and res.info["reason"] == "proven infeasible"
         return
@@ -194,8 +208,8 @@ def test_random_instances_give_valid_solutions(seed):
 def test_movingai_instance(movingai_dir, scen, map_name, n):
     grid = load_map(movingai_dir / "maps" / f"{map_name}.map")
     inst = load_scenario(movingai_dir / "scen" / scen).first(n)
-    res = plan_lacam(grid, inst.starts, inst.goals, time_limit_s=1.0, seed=0)
-    assert res.solved and res.first_solution_s < 1.0
+    res = plan_lacam(grid, inst.starts, inst.goals, time_limit_s=UNREACHED_S, refine_steps=20)
+    assert res.solved and res.info["refine_steps"] == 20
     assert validate_solution(grid, inst.starts, inst.goals, res.paths).ok
     bound = plan_independent(grid, inst.starts, inst.goals).info
     assert res.makespan >= bound["lower_bound_makespan"]

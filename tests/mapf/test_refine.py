@@ -1,5 +1,11 @@
 """LaCAM*'s LNS refiner: exact replanned paths on hand-built plans, never an invalid or costlier
-plan, optima kept, and the anytime loop's checkpoints."""
+plan, optima kept, and the anytime loop's checkpoints.
+
+No test here asserts on what a clock-limited run finds: the refiner runs a fixed number of
+steps, LaCAM* a ``refine_steps`` or ``max_nodes`` budget, and time limits are ones the tiny
+searches never reach (they end by proving optimality). What the checkpoints hold depends on the
+machine's speed, so their test asserts only what holds at any speed.
+"""
 
 import time
 
@@ -32,9 +38,18 @@ PLUS = parse_ascii("""
 """)
 
 
+UNREACHED_S = 300.0  # a time limit these tiny searches never reach: they prove optimality first
+
+
 @pytest.fixture(scope="module", autouse=True)
 def _compiled():
     warmup()
+
+
+def refine_steps(refiner: Refiner, steps: int = 100) -> None:
+    """A fixed amount of refinement (``Refiner.run`` stops at a clock deadline instead)."""
+    for _ in range(steps):
+        refiner.step()
 
 
 def refiner_for(grid, paths, sinr=None, **kwargs):
@@ -79,7 +94,7 @@ def test_waits_on_its_goal_for_free_and_steps_aside_for_a_passer_by():
     passer = [(0, 2), (0, 2), (0, 2), (0, 1), (0, 0)]
     refiner, problem = refiner_for(OPEN_2X3, [arriving, passer])
     assert replanned_cells(refiner, problem, 0) == [(0, 0), (0, 1), (0, 1), (1, 1), (0, 1)]
-    refiner.run(time.perf_counter() + 0.5)
+    refine_steps(refiner)
     assert refiner.loss <= 3 + 4
     plan = problem.to_cells(refiner.configs())
     assert validate_solution(OPEN_2X3, plan[0], plan[-1], plan).ok
@@ -122,7 +137,7 @@ def test_makespan_objective_never_lengthens_the_plan():
     slow = [(1, 0)] * 4 + [(1, 1), (1, 2)]
     refiner, _ = refiner_for(PLUS, [crosser, slow], makespan_objective=True)
     assert refiner.cost == 5
-    refiner.run(time.perf_counter() + 0.5)
+    refine_steps(refiner)
     assert refiner.cost == 3 and refiner.loss == 5
 
 
@@ -139,7 +154,7 @@ def test_table_growth_keeps_the_plan():
     before, cap = refiner.configs().copy(), refiner.cap
     refiner._grow()
     assert refiner.cap > cap and np.array_equal(refiner.configs(), before)
-    refiner.run(time.perf_counter() + 0.2)
+    refine_steps(refiner)
     plan = problem.to_cells(refiner.configs())
     assert validate_solution(PLUS, plan[0], plan[-1], plan).ok
 
@@ -164,7 +179,7 @@ def first_solution(grid, starts, goals, seed):
         restart_prob=0.1,
         random_insert_prob=0.01,
     )
-    search.search(time.perf_counter() + 10.0, time.perf_counter(), None)
+    search.search(time.perf_counter() + UNREACHED_S, time.perf_counter(), None)
     return problem, search.solution()
 
 
@@ -218,7 +233,7 @@ def test_refiner_keeps_a_brute_force_optimum(seed):
     optimum = brute_force(grid, starts, goals, "sum_of_loss")
     if optimum is None:
         return
-    res = plan_lacam(grid, starts, goals, time_limit_s=5.0, seed=seed)
+    res = plan_lacam(grid, starts, goals, time_limit_s=UNREACHED_S, seed=seed)
     assert res.info["optimal"] and res.info["cost"] == optimum
     problem = prepare(grid, starts, goals)
     configs = (res.paths[..., 0] * grid.shape[1] + res.paths[..., 1]).astype(np.int32)
@@ -230,20 +245,42 @@ def test_refiner_keeps_a_brute_force_optimum(seed):
     assert validate_solution(grid, starts, goals, plan).ok
 
 
-def test_checkpoints_record_ever_better_valid_plans():
+def _crowded_instance():
     grid = GridMap(np.random.default_rng(1).random((24, 24)) < 0.2)
     starts, goals = sample_instance(grid, 60, np.random.default_rng(2))
+    return grid, starts, goals
+
+
+def test_checkpoints_record_ever_better_valid_plans():
+    # Checkpoints are wall-clock times, so how much has been found by each depends on the
+    # machine's speed (none at all on a machine busy enough); this asserts what holds at any speed.
+    grid, starts, goals = _crowded_instance()
     res = plan_lacam(grid, starts, goals, time_limit_s=0.6, seed=0, checkpoints_s=(0.2, 0.4, 0.6))
     records = res.info["checkpoints"]
     assert [r["t_s"] for r in records] == [0.2, 0.4, 0.6]
-    losses = [r["sum_of_loss"] for r in records]
-    assert losses == sorted(losses, reverse=True) and losses[-1] == res.info["cost"]
-    assert res.info["cost"] < res.info["first_cost"] and res.info["refine_steps"] > 0
-    for r in records:
+    found = [r for r in records if r["configs"] is not None]
+    assert records[len(records) - len(found) :] == found  # once found, a plan is always there
+    losses = [r["sum_of_loss"] for r in found]
+    assert losses == sorted(losses, reverse=True)
+    assert (losses[-1] if found else None) == res.info["cost"]
+    for r in found:
         cells = np.stack([r["configs"] // grid.shape[1], r["configs"] % grid.shape[1]], axis=-1)
         assert validate_solution(grid, starts, goals, cells).ok
-    plain = plan_lacam(grid, starts, goals, time_limit_s=0.6, seed=0, refine=False)
-    assert "refine_steps" not in plain.info and res.info["cost"] <= plain.info["cost"]
+
+
+def test_refinement_beats_the_search_alone_on_a_work_budget():
+    # Budgets instead of a clock, so the same plans come out on a busy or an idle machine: 200
+    # refiner steps (about 0.05 s) against the search alone for 2,000 nodes (about 0.15 s).
+    grid, starts, goals = _crowded_instance()
+    res = plan_lacam(grid, starts, goals, time_limit_s=UNREACHED_S, seed=0, refine_steps=200)
+    assert res.solved and res.info["refine_steps"] == 200
+    assert res.info["cost"] < res.info["first_cost"]
+    assert validate_solution(grid, starts, goals, res.paths).ok
+    plain = plan_lacam(
+        grid, starts, goals, time_limit_s=UNREACHED_S, seed=0, refine=False, max_nodes=2000
+    )
+    assert plain.solved and "refine_steps" not in plain.info and plain.expanded == 2000
+    assert res.info["cost"] < plain.info["cost"] < plain.info["first_cost"]
 
 
 def test_refinement_on_the_makespan_objective_keeps_the_search_optimum():
@@ -253,7 +290,9 @@ def test_refinement_on_the_makespan_objective_keeps_the_search_optimum():
         ...
     """)
     starts, goals = np.array([[1, 0], [1, 2], [2, 1]]), np.array([[1, 2], [1, 0], [0, 1]])
-    res = plan_lacam(grid, starts, goals, objective="makespan", time_limit_s=5.0)
-    plain = plan_lacam(grid, starts, goals, objective="makespan", time_limit_s=5.0, refine=False)
+    res = plan_lacam(grid, starts, goals, objective="makespan", time_limit_s=UNREACHED_S)
+    plain = plan_lacam(
+        grid, starts, goals, objective="makespan", time_limit_s=UNREACHED_S, refine=False
+    )
     assert res.info["optimal"] and res.makespan == plain.makespan
     assert validate_solution(grid, starts, goals, res.paths).ok
