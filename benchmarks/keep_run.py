@@ -1,12 +1,13 @@
-"""Copy what must last of a training run into the repo: config, events, evaluations, checkpoints.
+"""Copy the record of a training run into the repo: config, events, evaluations, no weights.
 
-    python benchmarks/keep_run.py /work/runs/full-1 docs/runs/2026-12-15-curriculum
+    python benchmarks/keep_run.py outputs/2026-12-15/01-32-00 docs/runs/2026-12-15-curriculum
 
 Kept: ``config.yaml``, ``git_revision.txt``, ``events.jsonl``, the ``eval/`` and ``pretrain/``
-CSV scalars and ``train/updates`` (for re-plotting with ``learning_curve.py``), ``last.pt``
-whole (the run continues from it with ``resume=``), and each ``stage<k>.pt`` without its
-optimizer and target network (a policy file ``load_policy`` reads: ~0.7 MB instead of 2.7 MB).
-Never the replay buffer.
+CSV scalars and ``train/updates`` (what ``learning_curve.py --run-dir`` and
+``panama.training.run_summary`` read to print the run's per-stage table and plot). Never a
+checkpoint (``last.pt``, ``stage<k>.pt``: 0.7-2.7 MB each) or the replay buffer: the policies
+users load are shipped in ``panama/pretrained/`` (``python -m panama.pretrained.ship``), and
+the recorded config reproduces the run (README, "Reproducing a shipped policy").
 """
 
 from __future__ import annotations
@@ -15,21 +16,19 @@ import argparse
 import shutil
 from pathlib import Path
 
-from panama.pretrained.ship import policy_payload
-from panama.training.checkpoint import load_checkpoint, save_atomic
-
-RUN_KEYS = ("state", "config")  # kept beside the policy: where the run stood, what it ran
+RECORD_FILES = ("config.yaml", "git_revision.txt", "events.jsonl")
+SCALAR_GROUPS = ("eval", "pretrain")  # whole groups; of ``train/`` only ``updates.csv``
 
 
 def keep(run: Path, dest: Path) -> list[Path]:
-    """Copy the lasting part of ``run`` into ``dest``; returns the files written."""
+    """Copy the record of ``run`` into ``dest``; returns the files written."""
     dest.mkdir(parents=True, exist_ok=True)
     written = []
-    for name in ("config.yaml", "git_revision.txt", "events.jsonl", "last.pt"):
+    for name in RECORD_FILES:
         if (run / name).is_file():
             shutil.copy2(run / name, dest / name)
             written.append(dest / name)
-    for group in ("eval", "pretrain"):
+    for group in SCALAR_GROUPS:
         src = run / "csv" / "scalars" / group
         if src.is_dir():
             shutil.copytree(src, dest / "csv" / "scalars" / group, dirs_exist_ok=True)
@@ -39,10 +38,6 @@ def keep(run: Path, dest: Path) -> list[Path]:
     if updates.is_file():
         (dest / "csv" / "scalars" / "train").mkdir(parents=True, exist_ok=True)
         written.append(Path(shutil.copy2(updates, dest / "csv" / "scalars" / "train")))
-    for stage in sorted(run.glob("stage*.pt")):
-        payload = load_checkpoint(stage)
-        policy = policy_payload(stage) | {k: payload[k] for k in RUN_KEYS if k in payload}
-        written.append(save_atomic(policy, dest / stage.name))
     return written
 
 
@@ -53,7 +48,7 @@ def main() -> None:
     args = ap.parse_args()
     files = keep(args.run, args.dest)
     total = sum(f.stat().st_size for f in files)
-    print(f"kept {len(files)} files, {total / 2**20:.1f} MiB in {args.dest}")
+    print(f"kept {len(files)} files, {total / 2**10:.0f} KiB in {args.dest}")
 
 
 if __name__ == "__main__":

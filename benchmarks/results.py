@@ -16,7 +16,8 @@ the first N agents of each file (the MovingAI rule). Two evaluations:
 Links (mean SINR, blackout agent-steps below kappa) are measured along every solution with the
 same D-Net, and every solution goes through the checker. Learned policies that are not shipped
 yet are left out and named on the page. Outputs: ``docs/results.md``, ``docs/results/``
-(results.csv, plots, GIFs of one warehouse episode per policy over the SINR map).
+(results.csv, plots, GIFs of one warehouse episode per policy over the SINR map, at most
+``GIF_MAX_FRAMES`` frames each: under 1 MB).
 """
 
 from __future__ import annotations
@@ -46,6 +47,9 @@ SETTINGS = {  # network setting -> (learned policies, planners)
     False: (("panama", "panama_cs"), ("lacam", "pibt_swap")),
     True: (("panama_net", "panama_net_cs"), ("lacam_net", "pibt_net")),
 }
+# Frames of each committed GIF: a 175-step warehouse episode at every 3rd-4th step is about
+# 0.8 MB (all 175 frames were 2.7 MB); the episode's full paths are in the PNG beside it.
+GIF_MAX_FRAMES = 48
 
 
 def git_revision() -> str:
@@ -175,7 +179,8 @@ def main() -> None:
             gif_cfg = EvalConfig(
                 policies=shown, scenarios=[str(gif_scen[0])], agents=[agents[0]],
                 max_steps=args.max_steps, time_limit_s=time_limit, network=network,
-                link_metrics=True, animations=1, plots=False, save_paths=False,
+                link_metrics=True, animations=1, animation_max_frames=GIF_MAX_FRAMES,
+                plots=False, save_paths=False,
             )
             run_evaluation(gif_cfg, out / "gif")
             shutil.rmtree(out / "gif" / "partial", ignore_errors=True)

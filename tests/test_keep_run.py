@@ -1,4 +1,4 @@
-"""benchmarks/keep_run.py keeps what a run's summary needs and strips its stage checkpoints."""
+"""benchmarks/keep_run.py keeps what a run's summary needs and no checkpoint."""
 
 from __future__ import annotations
 
@@ -6,10 +6,8 @@ import importlib.util
 import json
 from pathlib import Path
 
-import torch
 from test_pretrained import _run_dir
 
-from panama.pretrained.ship import POLICY_KEYS
 from panama.training.run_summary import summarize
 
 REPO = Path(__file__).resolve().parents[1]
@@ -22,7 +20,7 @@ def _keep_module():
     return module
 
 
-def test_kept_run_summarizes_like_the_run_and_keeps_no_optimizer(tmp_path: Path):
+def test_kept_run_summarizes_like_the_run_and_keeps_no_checkpoint(tmp_path: Path):
     run = _run_dir(tmp_path)  # stage 0 graduated at 400 agent-steps (50 learning steps)
     with (run / "events.jsonl").open("a") as f:  # stage 1 left on its budget at 900
         f.write(json.dumps({"event": "stage_start", "agent_steps": 900, "wall_s": 300.0,
@@ -41,9 +39,8 @@ def test_kept_run_summarizes_like_the_run_and_keeps_no_optimizer(tmp_path: Path)
     assert repr(rows) == repr(summarize(run))  # repr: NaN (no held-out) equals NaN
     assert (rows[1]["outcome"], rows[1]["updates"]) == ("budget", 40)  # from train/updates
     kept = {p.relative_to(dest).as_posix() for p in written}
-    assert kept == {"config.yaml", "git_revision.txt", "events.jsonl", "stage0.pt", "stage1.pt",
-                    "stage10.pt", "csv/scalars/eval/success.csv", "csv/scalars/eval/stage.csv",
+    assert kept == {"config.yaml", "git_revision.txt", "events.jsonl",
+                    "csv/scalars/eval/success.csv", "csv/scalars/eval/stage.csv",
                     "csv/scalars/train/updates.csv"}
+    assert list(run.glob("*.pt")) and not list(dest.rglob("*.pt"))  # the run had checkpoints
     assert not (dest / "csv" / "scalars" / "train" / "loss.csv").exists()
-    payload = torch.load(dest / "stage10.pt", weights_only=True)
-    assert set(payload) <= {*POLICY_KEYS, "state", "config"} and "optimizer" not in payload

@@ -45,6 +45,7 @@ from panama.training.resume import read_resume
 from panama.training.stage_setup import check_stage_envs
 
 REPO = Path(__file__).resolve().parents[2]
+FIXTURES = Path(__file__).parent / "fixtures"
 BAD_STAGE = "curriculum.stages=[{name:x,map:empty-4-4,num_agents:20,max_steps:10}]"
 SMOKE = ("experiment=smoke", "logger.backends=[csv]")
 
@@ -236,8 +237,8 @@ def test_checkpoints_from_before_the_marker_still_load(checkpoint: Path, tmp_pat
     save_atomic(legacy, tmp_path / "legacy" / "last.pt")
     cfg = compose_train(*SMOKE, f"resume={tmp_path / 'legacy'}")
     assert read_resume(cfg.resume, cfg).notes == []
-    # a run recorded in the repo by the code of its day (format 1, no marker)
-    policy, env_cfg = load_policy(REPO / "docs" / "runs" / "2026-12-15-curriculum" / "last.pt")
+    # a policy written by the code of its day (format 1, no marker; tests/training/fixtures)
+    policy, env_cfg = load_policy(FIXTURES / "format1-policy-no-marker.pt")
     assert env_cfg.num_agents >= 1 and policy is not None
 
 
