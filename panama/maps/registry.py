@@ -9,6 +9,7 @@ from pathlib import Path
 
 from panama.maps.generators import empty_map, maze_map, random_map, room_map, warehouse_map
 from panama.maps.grid import GridMap
+from panama.maps.layouts import braided_maze_map, city_map, small_warehouse_map
 from panama.maps.movingai import load_map
 
 _Builder = Callable[[re.Match[str], int], GridMap]
@@ -32,6 +33,18 @@ _FAMILIES: dict[str, tuple[re.Pattern[str], _Builder]] = {
         re.compile(r"maze-(\d+)-(\d+)-(\d+)"),
         lambda m, s: maze_map(int(m[1]), int(m[2]), int(m[3]), seed=s),
     ),
+    "braided-maze": (
+        re.compile(r"maze-(\d+)-(\d+)-(\d+)-(\d+(?:\.\d+)?)"),
+        lambda m, s: braided_maze_map(int(m[1]), int(m[2]), int(m[3]), float(m[4]), seed=s),
+    ),
+    "city": (
+        re.compile(r"city-(\d+)-(\d+)"),
+        lambda m, s: city_map(int(m[1]), int(m[2]), seed=s),
+    ),
+    "small-warehouse": (
+        re.compile(r"warehouse-(\d+)-(\d+)-(\d+)-(\d+)-(\d+)-m"),
+        lambda m, s: small_warehouse_map(int(m[1]), int(m[2]), int(m[3]), int(m[4]), int(m[5])),
+    ),
 }
 
 MAP_FAMILIES = (
@@ -48,7 +61,9 @@ def make_map(name: str | Path, seed: int = 0) -> GridMap:
     """Build a map by family name (e.g. ``"room-32-32-4"``, seeded) or load a ``.map`` file.
 
     Family names follow MovingAI's: ``random-H-W-D``, ``room-H-W-R``, ``warehouse-L-R-S-D-A``,
-    ``empty-H-W``, ``maze-H-W-C``; the numbers are the generator's parameters, so any size works.
+    ``empty-H-W``, ``maze-H-W-C``; and for the scale stages ``maze-H-W-C-L`` (L percent of
+    the dead ends opened into loops), ``city-H-W`` and ``warehouse-L-R-S-M-E-m`` (S shelves of
+    length L per row, R rows, side margin M, end margin E); the numbers are the generator's parameters, so any size works.
     The warehouse layout is deterministic and ignores the seed.
     """
     text = str(name)

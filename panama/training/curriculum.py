@@ -76,6 +76,12 @@ class CurriculumConfig:
         max_stage_agent_steps: agent-steps budget of one stage (0 = unlimited).
         advance_on_budget: when a stage's budget runs out without graduation, move on to the
             next stage (True) or end the run (False).
+        eval_shield: evaluate each stage also with the CS-PIBT shield over the policy's
+            Q-values (the same code path as ``panama_cs``), logged as ``eval/shield_*`` and
+            ``eval/heldout_shield_*``, and graduate on the shielded success. With tens of agents
+            the shielded policy is how the policy is used; its raw success stays logged.
+        shield_stall_steps: the shield's stall fallback (``panama.models.shield``): an agent
+            without a new closest approach for this many steps ranks its moves by distance.
     """
 
     stages: list[StageConfig] = field(default_factory=_paper_stages)
@@ -89,6 +95,8 @@ class CurriculumConfig:
     heldout_seed: int = 2_000_003
     max_stage_agent_steps: int = 50_000_000
     advance_on_budget: bool = False
+    eval_shield: bool = False
+    shield_stall_steps: int = 2
 
     def __post_init__(self) -> None:
         if not self.stages:
@@ -99,7 +107,8 @@ class CurriculumConfig:
             )
         require_range("curriculum.threshold", self.threshold, 0.0, 1.0, "(]")
         for name, lo in (("eval_interval_agent_steps", 1), ("eval_episodes", 1),
-                         ("heldout_episodes", 0), ("eval_seed", 0), ("heldout_seed", 0)):
+                         ("heldout_episodes", 0), ("eval_seed", 0), ("heldout_seed", 0),
+                         ("shield_stall_steps", 0)):
             require_int(f"curriculum.{name}", getattr(self, name), lo)
         if abs(self.heldout_seed - self.eval_seed) < len(self.stages):
             raise ValueError(
@@ -178,6 +187,32 @@ def greedy_evaluation(
             td = step_mdp(td)
     assert final is not None
     return episode_means(final)
+
+
+class _OnDevice:
+    """``policy`` run on ``device`` for a caller whose TensorDicts live on the env's device."""
+
+    def __init__(self, policy: TensorDictModuleBase, device: torch.device | str) -> None:
+        self.policy, self.device = policy, device
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        return self.policy(td.to(self.device)).to(td.device)
+
+
+def shielded_evaluation(
+    policy: TensorDictModuleBase,
+    env: EnvBase,
+    seed: int,
+    device: torch.device | str = "cpu",
+    stall_steps: int = 2,
+) -> dict[str, float]:
+    """:func:`greedy_evaluation` with the joint move settled by CS-PIBT over the policy's
+    Q-values (``panama.models.shield.CSPIBTShield``, as ``panama_cs`` runs): same episodes,
+    same metrics."""
+    from panama.models.shield import CSPIBTShield
+
+    shield = CSPIBTShield(_OnDevice(policy, device), env, stall_steps)
+    return greedy_evaluation(shield, env, seed, env.device)  # type: ignore[arg-type]
 
 
 def episode_means(episodes: TensorDictBase) -> dict[str, float]:

@@ -98,6 +98,10 @@ class DemoConfig:
             planner itself never visits (DAgger's covariate shift). 0 = off.
         recovery_updates: learning steps on all demonstrations after the recovery episodes are
             added, before collection starts.
+        max_agent_steps: stop making a stage's demonstrations (its own, recovery and
+            rehearsal each) once this many expert transitions (agent-steps) are stored; 0 = no
+            cap. With tens of agents, ``episodes`` episodes are millions of transitions, more
+            than the buffer holds next to the agents' own data.
         rehearsal_episodes: at stage k, this many expert episodes of every earlier stage too
             (its map, N and horizon), protected like the stage's own: the buffer is emptied at
             each graduation, and without them the warehouse graduate of the six-stage run had
@@ -115,6 +119,7 @@ class DemoConfig:
     pretrain_updates: int = 3000
     recovery_episodes: int = 0
     recovery_updates: int = 1000
+    max_agent_steps: int = 0
     rehearsal_episodes: int = 0
 
     def __post_init__(self) -> None:
@@ -125,7 +130,7 @@ class DemoConfig:
             require_in("demos.planner", self.planner, [AUTO, *available_planners()])
         for name, lo in (("episodes", 1), ("seed", 0), ("pretrain_updates", 0),
                          ("recovery_episodes", 0), ("recovery_updates", 0),
-                         ("rehearsal_episodes", 0)):
+                         ("max_agent_steps", 0), ("rehearsal_episodes", 0)):
             require_int(f"demos.{name}", getattr(self, name), lo)
         for name in ("margin", "margin_weight", "priority_bonus"):
             require_number(f"demos.{name}", getattr(self, name), nonneg=True)

@@ -79,6 +79,8 @@ def store_demonstrations(
             for name, value in stats.items():  # counts and seconds add up over chunks
                 if isinstance(value, int | float) and name != "mean_makespan":
                     totals[name] = totals.get(name, 0.0) + float(value)
+            if d.max_agent_steps and len(rb) - before >= d.max_agent_steps:
+                break  # the stage's expert budget is spent
         protected = rb.writer.protect()
     torch.set_num_threads(threads)
     return DemoReport(planner, protected, len(rb) - before, totals)

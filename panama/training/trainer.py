@@ -29,7 +29,11 @@ from panama.env import EnvConfig
 from panama.training.checkpoint import LAST, initial_weights, observation_shape, save_atomic
 from panama.training.collector import close_collector, finished_episodes, push_weights
 from panama.training.config import TrainConfig, flat_hparams
-from panama.training.curriculum import greedy_evaluation, stage_env_config
+from panama.training.curriculum import (
+    greedy_evaluation,
+    shielded_evaluation,
+    stage_env_config,
+)
 from panama.training.learner import Learner
 from panama.training.pretraining import pretrain, store_demonstrations
 from panama.training.resume import CheckpointClock, read_resume, resume_run, run_payload
@@ -322,15 +326,12 @@ class Trainer:
     def _evaluate(self, k: int, eval_env: Any, heldout_env: Any = None) -> bool:
         """Greedy evaluation of stage ``k`` (and the held-out one); True if it graduates."""
         cfg, s = self.cfg, self.state
+        cur = cfg.curriculum
         with timeit("eval"):
-            result = greedy_evaluation(
-                self.policy, eval_env, cfg.curriculum.eval_seed + k, self.device
-            )
+            result = self._evaluations(eval_env, cur.eval_seed + k)
             heldout: dict[str, float] = {}
             if heldout_env is not None:  # reported only; graduation uses the stage's own
-                heldout = greedy_evaluation(
-                    self.policy, heldout_env, cfg.curriculum.heldout_seed + k, self.device
-                )
+                heldout = self._evaluations(heldout_env, cur.heldout_seed + k)
         self.logger.scalars(
             {f"eval/{n}": v for n, v in result.items()}
             | {f"eval/heldout_{n}": v for n, v in heldout.items()}
@@ -341,10 +342,23 @@ class Trainer:
             "eval stage %d at %d agent-steps: %s; held-out: %s",
             k, s.agent_steps, result, heldout or "off",
         )
-        if result["success"] >= cfg.curriculum.threshold:
-            self._graduate(k, result["success"], heldout.get("success"))
+        key = "shield_success" if cur.eval_shield else "success"
+        if result[key] >= cur.threshold:
+            self._graduate(k, result[key], heldout.get(key))
             return True
         return False
+
+    def _evaluations(self, env: Any, seed: int) -> dict[str, float]:
+        """Greedy metrics on ``env``'s episodes, and with ``curriculum.eval_shield`` the same
+        episodes under the CS-PIBT shield (``shield_*``)."""
+        cur = self.cfg.curriculum
+        out = greedy_evaluation(self.policy, env, seed, self.device)
+        if cur.eval_shield:
+            shielded = shielded_evaluation(
+                self.policy, env, seed, self.device, cur.shield_stall_steps
+            )
+            out |= {f"shield_{n}": v for n, v in shielded.items()}
+        return out
 
     def _log_train(self, metrics: dict[str, float], recent: float) -> None:
         s, episode = self.state, self.episodes.flush()

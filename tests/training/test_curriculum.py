@@ -151,3 +151,58 @@ def test_episode_means_graduate_exactly_at_the_threshold():
     means = episode_means(TensorDict(success=success, length=length, batch_size=[100]))
     assert means["success"] >= 0.9 and means["success"] == pytest.approx(0.9, abs=1e-15)
     assert means["length"] == 7.0
+
+
+def test_with_eval_shield_the_stage_graduates_on_the_shielded_success(
+    tmp_path: Path, monkeypatch
+):
+    """Raw 0.5, shielded 1.0: logged side by side, and the shielded one graduates."""
+    tr = _smoke_trainer(tmp_path, "curriculum.eval_shield=true", "curriculum.heldout_episodes=0")
+    scalars = []
+    monkeypatch.setattr(trainer_module, "greedy_evaluation",
+                        lambda policy, env, seed, device: {"success": 0.5})
+    monkeypatch.setattr(trainer_module, "shielded_evaluation",
+                        lambda policy, env, seed, device, stall: {"success": 1.0})
+    monkeypatch.setattr(tr.logger, "scalars", lambda values, step: scalars.append(values))
+    batch = make_train_env(tr.env_cfg, 2, seed=1).rollout(4)
+    tr.state.stage_agent_steps = tr.cfg.curriculum.eval_interval_agent_steps
+    try:
+        assert tr._after_iteration(batch, {}, "own", 0, None) == "graduated"
+        evals = [v for v in scalars if "eval/stage" in v]
+        assert evals[0]["eval/success"] == 0.5 and evals[0]["eval/shield_success"] == 1.0
+        assert tr.state.graduations[-1]["success"] == 1.0
+    finally:
+        tr.logger.close()
+
+
+def test_shielded_evaluation_runs_the_same_episodes_through_cs_pibt():
+    """Two agents swap the ends of the middle row of an open 3x3 room: a greedy policy that
+    walks straight at its goal deadlocks head-on (the env stops both); CS-PIBT over the same
+    preferences pushes one aside (its sideways moves rank above the backward one) and both
+    arrive."""
+    from tensordict.nn import TensorDictModule
+
+    from panama import keys
+    from panama.env import FixedInstances, PanamaEnv
+    from panama.maps import parse_ascii
+    from panama.models.policy import ACTION_VALUE
+    from panama.training.curriculum import greedy_evaluation, shielded_evaluation
+
+    grid = parse_ascii("...\n...\n...")
+    starts, goals = torch.tensor([[1, 0], [1, 2]]).numpy(), torch.tensor([[1, 2], [1, 0]]).numpy()
+    env = PanamaEnv(EnvConfig(map="empty-3-3", num_agents=2, max_steps=12), batch_size=[1],
+                    generator=FixedInstances(grid, starts, goals))
+
+    def toward_goal(vector: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        drow, dcol = vector[..., 0], vector[..., 1]  # goal offset
+        q = torch.zeros(*vector.shape[:-1], 5)
+        q[..., 3], q[..., 4] = -dcol, dcol  # left / right by the sign of the column offset
+        q[..., 1], q[..., 2] = -drow, drow
+        return q, q.argmax(-1)
+
+    policy = TensorDictModule(toward_goal, in_keys=[keys.VECTOR],
+                              out_keys=[ACTION_VALUE, keys.ACTION])
+    raw = greedy_evaluation(policy, env, seed=0)
+    shielded = shielded_evaluation(policy, env, seed=0, stall_steps=0)
+    assert raw["success"] == 0.0
+    assert shielded["success"] == 1.0
