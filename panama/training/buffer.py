@@ -29,6 +29,7 @@ from panama import keys
 from panama.keys import ObservationShape
 from panama.training.compact import CompactObservations
 from panama.training.transitions import EXPERT
+from panama.utils.compat import require_replay_extension
 from panama.utils.validate import require_in, require_int
 
 PRIORITY_KEY = keys.PRIORITY
@@ -133,7 +134,13 @@ def make_replay_buffer(
     obs: ObservationShape | None = None,
     scratch_dir: Path | str = "replay",
 ) -> tuple[TensorDictPrioritizedReplayBuffer, LinearScheduler]:
-    """A fresh, empty prioritized buffer and its beta schedule (call once per stage)."""
+    """A fresh, empty prioritized buffer and its beta schedule (call once per stage).
+
+    Raises:
+        ReplayExtensionError: TorchRL's prioritized-replay extension does not load with the
+            installed torch (the message names the versions found and needed).
+    """
+    require_replay_extension()
     obs = obs or ObservationShape()
     storage = STORAGES[cfg.storage](cfg.capacity, Path(cfg.scratch_dir or scratch_dir))
     transform = (

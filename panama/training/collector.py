@@ -36,12 +36,18 @@ import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
-from torchrl.collectors import BaseCollector, Collector, MultiAsyncCollector, MultiSyncCollector
 from torchrl.envs import EnvBase, RewardSum, TransformedEnv
 
 from panama import keys
 from panama.env import EnvConfig, make_env
 from panama.keys import EPISODE_REWARD
+from panama.utils.compat import (
+    BaseCollector,
+    Collector,
+    MultiAsyncCollector,
+    MultiSyncCollector,
+    ray_collector_class,
+)
 from panama.utils.lifeline import die_with_parent
 from panama.utils.validate import require_in, require_int, require_number
 
@@ -250,7 +256,8 @@ def contiguous_(module: torch.nn.Module) -> torch.nn.Module:
 
 def _ray(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollector:
     import ray
-    from torchrl.collectors.distributed import RayCollector
+
+    RayCollector = ray_collector_class()
 
     if not ray.is_initialized():  # else TorchRL would start a default cluster of its own
         raise RuntimeError("collector=ray needs a connected Ray runtime: train() connects to "

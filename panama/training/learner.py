@@ -19,12 +19,16 @@ from panama.training.buffer import update_priorities
 from panama.training.config import TrainConfig
 from panama.training.loss import QLoss, learn_step, make_optimizer
 from panama.training.schedules import LinearSchedule
+from panama.utils.compat import require_replay_extension
 
 
 class Learner:
     """Everything that is trained or scheduled by the learner process."""
 
     def __init__(self, cfg: TrainConfig, obs: ObservationShape, device: torch.device) -> None:
+        # The learner samples a prioritized buffer every stage: refuse now, before any worker or
+        # demonstration exists, if TorchRL's extension for it does not load with this torch.
+        require_replay_extension()
         a, self.device, self.max_grad_norm = cfg.algo, device, cfg.optim.max_grad_norm
         self.qnet = build_qnet(cfg.model, obs).to(device)
         self.policy = make_qvalue_policy(self.qnet, cfg.model.num_actions)
