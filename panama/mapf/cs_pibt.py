@@ -1,4 +1,4 @@
-"""CS-PIBT: PIBT's priority inheritance over a learned policy's action ranking (compiled).
+"""CS-PIBT: PIBT's priority inheritance over a learned policy's action ranking.
 
 Veerapaneni et al. (ICAPS 2024, "Improving Learnt Local MAPF Policies with Heuristic Search")
 keep a one-step policy's preferences but resolve the joint move the way PIBT does: agents are
@@ -13,105 +13,109 @@ which is what lets a far agent eventually push its way through (PIBT's reachabil
 
 Cells are flat (``row * W + col``); ``ranked[i]`` lists agent i's candidate target cells best
 first (moves into walls already mapped to the agent's own cell).
+
+The joint move is PIBT's configuration generator run over the given candidate orders instead
+of its distance sort (:func:`panama.mapf.pibt_kernels.set_new_config_ranked`), so CS-PIBT and
+PIBT share one implementation of priority inheritance. ``swap=True`` (beyond the paper) adds
+PIBT+swap's technique (Okumura, IJCAI 2023), as lacam3 does it: when an agent's first
+preference is a step towards its goal onto an agent that must pass it in the other direction
+along a corridor (``_swap_required``), and pulling that agent back along the corridor reaches a
+branching cell (``_swap_possible``), the agent's candidate order is reversed, it steps away,
+and the other agent is pulled into the cell it left. Without it, two agents that meet head-on
+in a corridor get past each other only if the ranking sends one of them back all the way.
+
+The kernels live in :mod:`panama.mapf.cs_pibt_kernels` and load on first use, so importing this
+module (configs do, for the defaults) compiles nothing.
 """
 
 from __future__ import annotations
 
-import numba
+import importlib
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+
+if TYPE_CHECKING:  # compiled, loaded on first use (importing this module loads no kernel)
+    from panama.mapf.cs_pibt_kernels import cs_pibt_batch, cs_pibt_step
 
 # The shield's stall fallback (panama.models.shield; docs/deployment.md): on
 # warehouse-10-20-10-2-1 (3 MovingAI scenarios, run 2's warehouse graduate) success at
 # N = 32 / 64 rose from 1/3 / 0/3 (published CS-PIBT, 0) to 3/3 / 3/3, with the lowest makespan
 # of 2, 4, 8, 16.
 STALL_STEPS = 2
+# The shield's swap technique (panama.models.shield; docs/deployment.md): off until measured.
+SWAP = False
 
 
-@numba.njit(cache=True)
-def _push(i0, cell, ranked, nxt, occ_now, occ_next, stack):
-    """PIBT(i0) with priority inheritance, recursion written as an explicit stack.
-
-    A frame is (agent, the agent pushing it or -1, its next candidate index). Trying candidate
-    v reserves v; when another unassigned agent stands on v, a frame for it goes on top. A frame
-    that runs out of candidates keeps its agent on its cell and reports failure to the frame
-    below, which then tries its own next candidate.
-    """
-    num_cand = ranked.shape[1]
-    top = 0
-    stack[0, 0], stack[0, 1], stack[0, 2] = i0, -1, 0
-    child_failed = False
-    while top >= 0:
-        i, parent, k = stack[top, 0], stack[top, 1], stack[top, 2]
-        pushed = False
-        done = False
-        if child_failed:
-            child_failed = False  # the agent on i's last try stays there: go on with k
-        while k < num_cand:
-            v = ranked[i, k]
-            k += 1
-            if occ_next[v] != -1:  # reserved by a higher-priority agent (or by one that stays)
-                continue
-            if parent >= 0 and v == cell[parent]:  # would swap with the agent pushing i
-                continue
-            occ_next[v] = i
-            nxt[i] = v
-            j = occ_now[v]
-            if j != -1 and j != i and nxt[j] == -1:
-                stack[top, 2] = k
-                top += 1
-                stack[top, 0], stack[top, 1], stack[top, 2] = j, i, 0
-                pushed = True
-            else:
-                done = True
-            break
-        if pushed:
-            continue
-        if not done:  # no candidate left: stay, and let the pusher try its next one
-            nxt[i] = cell[i]
-            occ_next[cell[i]] = i
-            child_failed = True
-        top -= 1
-        # a success makes every frame below succeed too (their reservation stands)
-        if done:
-            return True
-    return False
+def check_ranking(cell: np.ndarray, ranked: np.ndarray, free: np.ndarray, width: int) -> None:
+    """Refuse a ranking the kernels must not see: every agent on a free cell, every candidate
+    its own cell or a free neighbour of it. (B, N) cells, (B, N, K) ranked, (B, V) free."""
+    b, n = ranked.shape[:2]
+    num_cells = free.shape[1]
+    if cell.shape != (b, n) or free.shape[0] != b or num_cells % width:
+        raise ValueError(f"shapes disagree: cell {cell.shape}, ranked {ranked.shape}, free {free.shape}")
+    here = np.broadcast_to(cell[..., None], ranked.shape)
+    inside = (ranked >= 0) & (ranked < num_cells) & (here >= 0) & (here < num_cells)
+    to, at = np.where(inside, ranked, 0), np.where(inside, here, 0)
+    step = np.abs(to // width - at // width) + np.abs(to % width - at % width)
+    rows = np.arange(b)[:, None, None]
+    ok = inside & (step <= 1) & free[rows, to] & free[rows, at]
+    if not ok.all():
+        e, i, j = (int(x) for x in np.argwhere(~ok)[0])
+        raise ValueError(
+            f"env {e}, agent {i}: candidate {int(ranked[e, i, j])} is not the agent's free cell "
+            f"{int(cell[e, i])} or a free neighbour of it (width {width})"
+        )
 
 
-@numba.njit(cache=True)
-def cs_pibt_step(cell, ranked, order, num_cells):
-    """One joint move of one env.
+def cs_pibt_grid(
+    cell: np.ndarray,
+    ranked: np.ndarray,
+    priority: np.ndarray,
+    free: np.ndarray,
+    width: int,
+    goal: np.ndarray | None = None,
+    dist: np.ndarray | None = None,
+    swap: bool = False,
+) -> np.ndarray:
+    """CS-PIBT's joint move of B envs on their maps, optionally with the swap technique.
 
     Args:
-        cell: (N,) int64 current flat cells.
-        ranked: (N, K) int64 candidate targets per agent, most preferred first.
-        order: (N,) int64 agents from highest to lowest priority.
-        num_cells: H * W.
+        cell: (B, N) int64 current flat cells.
+        ranked: (B, N, K) int64 candidate targets per agent, most preferred first: each the
+            agent's own cell or a free neighbour (checked; moves into walls map to the own cell).
+        priority: (B, N) float64, higher moves first.
+        free: (B, H*W) bool passable cells.
+        width: W.
+        goal: (B, N) int64 goals' flat cells (``swap`` only).
+        dist: (B, N, H*W) int32 distance of every cell to each agent's goal, cells that cannot
+            reach it H*W + 1 (``swap`` only).
+        swap: add PIBT+swap's technique; off, the move is :func:`cs_pibt_step`'s.
 
     Returns:
-        (N,) int64 next cells: no two equal, no two agents trading cells.
+        (B, N) int64 next cells: no two equal, no two agents trading cells.
     """
-    n = cell.shape[0]
-    occ_now = np.full(num_cells, -1, dtype=np.int64)
-    occ_next = np.full(num_cells, -1, dtype=np.int64)
-    for i in range(n):
-        occ_now[cell[i]] = i
-    nxt = np.full(n, -1, dtype=np.int64)
-    stack = np.empty((n + 1, 3), dtype=np.int64)
-    for i in order:
-        if nxt[i] == -1:
-            _push(i, cell, ranked, nxt, occ_now, occ_next, stack)
-    return nxt
+    cell = np.ascontiguousarray(cell, dtype=np.int64)
+    ranked = np.ascontiguousarray(ranked, dtype=np.int64)
+    free = np.ascontiguousarray(free, dtype=np.bool_)
+    check_ranking(cell, ranked, free, width)
+    b, n = cell.shape
+    if swap:
+        if goal is None or dist is None:
+            raise ValueError("swap=True needs goal and dist")
+        goal = np.ascontiguousarray(goal, dtype=np.int64)
+        dist = np.ascontiguousarray(dist, dtype=np.int32)
+        if goal.shape != (b, n) or dist.shape != (b, n, free.shape[1]):
+            raise ValueError(f"goal {goal.shape} / dist {dist.shape} do not match cell {cell.shape}")
+        if ((goal < 0) | (goal >= free.shape[1])).any():
+            raise ValueError("a goal outside the map")
+    else:  # the generator reads neither without the swap technique
+        goal, dist = np.zeros((b, n), np.int64), np.zeros((b, n, 0), np.int32)
+    priority = np.ascontiguousarray(priority, dtype=np.float64)
+    height = free.shape[1] // width
+    from panama.mapf.cs_pibt_kernels import grid_batch
 
-
-@numba.njit(cache=True)
-def cs_pibt_batch(cell, ranked, priority, num_cells):
-    """``cs_pibt_step`` for B envs: (B, N) cells, (B, N, K) ranked, (B, N) float64 priority
-    (higher moves first) -> (B, N) int64 next cells."""
-    out = np.empty_like(cell)
-    for b in range(cell.shape[0]):
-        order = np.argsort(-priority[b], kind="mergesort")
-        out[b] = cs_pibt_step(cell[b], ranked[b], order, num_cells)
-    return out
+    return grid_batch(cell, ranked, priority, free, height, goal, dist, bool(swap))
 
 
 def update_priority(priority: np.ndarray, on_goal: np.ndarray) -> np.ndarray:
@@ -125,4 +129,19 @@ def initial_priority(distance: np.ndarray, num_cells: int, tiebreak: np.ndarray)
     return (distance + (n - tiebreak) / (n + 1.0)) / (num_cells + 1.0)
 
 
-__all__ = ["STALL_STEPS", "cs_pibt_batch", "cs_pibt_step", "initial_priority", "update_priority"]
+def __getattr__(name: str) -> Any:
+    if name in ("cs_pibt_batch", "cs_pibt_step"):
+        return getattr(importlib.import_module("panama.mapf.cs_pibt_kernels"), name)
+    raise AttributeError(f"module 'panama.mapf.cs_pibt' has no attribute {name!r}")
+
+
+__all__ = [
+    "STALL_STEPS",
+    "SWAP",
+    "check_ranking",
+    "cs_pibt_batch",
+    "cs_pibt_grid",
+    "cs_pibt_step",
+    "initial_priority",
+    "update_priority",
+]

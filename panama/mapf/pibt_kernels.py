@@ -12,6 +12,9 @@ built in :mod:`panama.mapf.pibt`:
 :func:`set_new_config` follows lacam3's ``pibt.cpp``: candidates (4 neighbours + stay) sorted by
 distance-to-goal plus a tie-break in [0, 1), priority inheritance written as an explicit stack
 (numba has no cheap recursion), and the optional swap technique (Okumura, IJCAI 2023).
+:func:`set_new_config_ranked` is the same generator over candidate orders given from outside
+(:func:`rank_candidates`) instead of the distance sort: CS-PIBT (:mod:`panama.mapf.cs_pibt`)
+is that generator without the swap technique, and the shield may turn the technique on.
 
 The tie-break of a candidate that brings the agent closer to its goal is
 ``tb_base[u] + tb_scale * random`` (the SINR preference of the network-aware variants); every
@@ -109,11 +112,10 @@ def _swap_possible(vp0, vl0, g, occ_now):
 
 
 @numba.njit(cache=True)
-def _prepare_agent(i, q_from, q_to, g, ws, swap):
-    """Sort agent i's candidates (neighbours + stay) and decide whether to emulate a swap."""
+def _sort_candidates(i, v, g, ws):
+    """Agent i's candidates (neighbours of v + stay) by distance plus tie-break into cand[i]."""
     nbr, deg, dist, tb_base, tb_scale = g[0], g[1], g[2], g[4], g[5]
-    occ_now, cand, aws, rng = ws[0][0], ws[1], ws[2], ws[3]
-    v = q_from[i]
+    cand, aws, rng = ws[1], ws[2], ws[3]
     m = deg[v]
     keys = np.empty(5)
     for k in range(m + 1):
@@ -130,9 +132,25 @@ def _prepare_agent(i, q_from, q_to, g, ws, swap):
             pos -= 1
         keys[pos] = key
         cand[i, pos] = u
-    aws[0, i], aws[1, i], aws[2, i] = m + 1, 0, -1
+    aws[0, i] = m + 1
+
+
+@numba.njit(cache=True)
+def _prepare_agent(i, q_from, q_to, g, ws, swap, ranked):
+    """Order agent i's candidates and decide whether to emulate a swap.
+
+    ``ranked``: the candidates are already in ``cand[i, :aws[0, i]]`` (:func:`rank_candidates`)
+    and are kept in that order; otherwise they are sorted by distance (:func:`_sort_candidates`).
+    """
+    occ_now, cand, aws = ws[0][0], ws[1], ws[2]
+    v = q_from[i]
+    if not ranked:
+        _sort_candidates(i, v, g, ws)
+    aws[1, i], aws[2, i] = 0, -1
     if not swap:
-        return
+        return  # g is not read below this line: CS-PIBT without a map passes an empty one
+    nbr, deg = g[0], g[1]
+    m = deg[v]
     best, sw = cand[i, 0], -1
     j = occ_now[best]
     if (
@@ -155,8 +173,9 @@ def _prepare_agent(i, q_from, q_to, g, ws, swap):
                 sw = a
                 break
     if sw != -1:
-        for k in range((m + 1) // 2):  # reverse the scoring: step away and pull sw behind
-            cand[i, k], cand[i, m - k] = cand[i, m - k], cand[i, k]
+        c = aws[0, i]
+        for k in range(c // 2):  # reverse the scoring: step away and pull sw behind
+            cand[i, k], cand[i, c - 1 - k] = cand[i, c - 1 - k], cand[i, k]
         aws[2, i] = sw
 
 
@@ -170,11 +189,11 @@ def _finish_success(i, q_from, q_to, occ, aws, swap):
 
 
 @numba.njit(cache=True)
-def _pibt(i0, q_from, q_to, g, ws, swap):
+def _pibt(i0, q_from, q_to, g, ws, swap, ranked):
     """funcPIBT(i0) with the recursion unrolled onto ``aws[3]``; True if i0 secured a cell."""
     occ, cand, aws = ws[0], ws[1], ws[2]
     occ_now, occ_next, stack = occ[0], occ[1], aws[3]
-    _prepare_agent(i0, q_from, q_to, g, ws, swap)
+    _prepare_agent(i0, q_from, q_to, g, ws, swap, ranked)
     stack[0] = i0
     sp = 1
     ret = -1  # result of the frame just popped: -1 none, 0 failed, 1 succeeded
@@ -200,7 +219,7 @@ def _pibt(i0, q_from, q_to, g, ws, swap):
             occ_next[u] = i
             q_to[i] = u
             if j != -1 and u != q_from[i] and q_to[j] == -1:  # priority inheritance
-                _prepare_agent(j, q_from, q_to, g, ws, swap)
+                _prepare_agent(j, q_from, q_to, g, ws, swap, ranked)
                 stack[sp] = j
                 sp += 1
                 pushed = True
@@ -227,6 +246,83 @@ def set_new_config(q_from, q_to, order, g, ws, swap):
     in ``q_to`` are constraints (LaCAM's low-level nodes); a constraint set with a vertex or swap
     conflict, or an agent that cannot secure any cell, fails the call.
     """
+    return _set_new_config(q_from, q_to, order, g, ws, swap, False)
+
+
+@numba.njit(cache=True)
+def set_new_config_ranked(q_from, q_to, order, g, ws, swap):
+    """:func:`set_new_config` over given candidate orders instead of the distance sort.
+
+    The candidates are those :func:`rank_candidates` wrote into ``ws`` (a learned ranking:
+    CS-PIBT); priority inheritance, backtracking and, with ``swap``, the swap technique are
+    PIBT's. The swap technique reads ``g`` (map and distances); without it ``g`` is not read.
+    """
+    return _set_new_config(q_from, q_to, order, g, ws, swap, True)
+
+
+@numba.njit(cache=True)
+def rank_candidates(q_from, ranked, ws):
+    """Load each agent's candidates, best first, into ``ws`` for :func:`set_new_config_ranked`.
+
+    ``cand[i]`` gets the distinct cells of ``ranked[i]`` ((N, K) flat cells) in their order,
+    then ``q_from[i]`` if it is not among them (staying is every agent's last resort, as in
+    PIBT); ``aws[0, i]`` their count. Raises ValueError on a cell outside ``[0, V)``, two agents
+    on one cell, or more distinct candidates than ``cand`` has columns. Adjacency is the
+    caller's to check (:func:`panama.mapf.cs_pibt.check_ranking`).
+    """
+    occ_now, cand, aws = ws[0][0], ws[1], ws[2]
+    num_cells, width = occ_now.shape[0], cand.shape[1]
+    n = q_from.shape[0]
+    bad = 0  # 1 outside, 2 shared cell, 3 too many candidates
+    for i in range(n):
+        v = q_from[i]
+        if v < 0 or v >= num_cells:
+            bad = 1
+            break
+        if occ_now[v] != -1:
+            bad = 2
+            break
+        occ_now[v] = i
+        c, own = 0, False
+        for k in range(ranked.shape[1]):
+            u = ranked[i, k]
+            if u < 0 or u >= num_cells:
+                bad = 1
+                break
+            seen = False
+            for m in range(c):
+                seen = seen or cand[i, m] == u
+            if seen:
+                continue
+            if c == width:
+                bad = 3
+                break
+            cand[i, c] = u
+            c += 1
+            own = own or u == v
+        if bad == 0 and not own:
+            if c == width:
+                bad = 3
+            else:
+                cand[i, c] = v
+                c += 1
+        if bad != 0:
+            break
+        aws[0, i] = c
+    for i in range(n):  # leave occ clean, as the generator expects
+        v = q_from[i]
+        if 0 <= v < num_cells and occ_now[v] == i:
+            occ_now[v] = -1
+    if bad == 1:
+        raise ValueError("rank_candidates: a cell outside the map")
+    if bad == 2:
+        raise ValueError("rank_candidates: two agents on one cell")
+    if bad == 3:
+        raise ValueError("rank_candidates: more distinct candidates than the workspace holds")
+
+
+@numba.njit(cache=True)
+def _set_new_config(q_from, q_to, order, g, ws, swap, ranked):
     n = q_from.shape[0]
     occ_now, occ_next = ws[0][0], ws[0][1]
     for i in range(n):
@@ -243,7 +339,7 @@ def set_new_config(q_from, q_to, order, g, ws, swap):
         occ_next[v] = i
     if ok:
         for i in order:
-            if q_to[i] == -1 and not _pibt(i, q_from, q_to, g, ws, swap):
+            if q_to[i] == -1 and not _pibt(i, q_from, q_to, g, ws, swap, ranked):
                 ok = False
                 break
     for i in range(n):
@@ -326,6 +422,8 @@ __all__ = [
     "neighbour_table",
     "pibt_steps",
     "pibt_steps_env_priority",
+    "rank_candidates",
     "set_new_config",
+    "set_new_config_ranked",
     "step_agent_priorities",
 ]
