@@ -41,6 +41,7 @@ from torchrl.envs import EnvBase, RewardSum, TransformedEnv
 from panama import keys
 from panama.env import EnvConfig, make_env
 from panama.keys import EPISODE_REWARD
+from panama.training import liveness
 from panama.utils.compat import (
     BaseCollector,
     Collector,
@@ -73,6 +74,10 @@ class CollectorConfig:
             ``fork`` (CPU-only learners on Linux; starts in about a second). Not used by
             ``ray`` (Ray starts its own worker processes) or ``single``.
         ray_cpus_per_worker: CPUs each Ray actor reserves on the cluster (``ray`` only).
+        worker_timeout_s: the longest the learner waits for a worker (a batch, the
+            acknowledgement of a weight push) before it ends the run as hung; a worker that
+            dies is noticed within a second whatever this is. Generous, because a busy
+            machine slows workers down: a batch takes seconds (``async``, ``sync`` only).
     """
 
     kind: str = "async"
@@ -83,6 +88,7 @@ class CollectorConfig:
     worker_threads: int = 1
     start_method: str = "spawn"
     ray_cpus_per_worker: float = 1.0
+    worker_timeout_s: float = 300.0
 
     def __post_init__(self) -> None:
         require_in("collector.kind", self.kind, sorted(COLLECTORS))
@@ -92,6 +98,7 @@ class CollectorConfig:
             raise ValueError("collector.frames_per_batch must be >= collector.envs_per_worker")
         require_in("collector.start_method", self.start_method, ("spawn", "fork", "forkserver"))
         require_number("collector.ray_cpus_per_worker", self.ray_cpus_per_worker, positive=True)
+        require_number("collector.worker_timeout_s", self.worker_timeout_s, positive=True)
 
 
 def make_train_env(
@@ -313,22 +320,34 @@ def make_collector(
         torch.multiprocessing.set_start_method(cfg.start_method, force=True)
     if len(seeds) < count:
         raise ValueError(f"need {count} seeds, got {len(seeds)}")
-    return COLLECTORS[cfg.kind](cfg, env_cfg, worker_actor, seeds[:count])
+    collector = COLLECTORS[cfg.kind](cfg, env_cfg, worker_actor, seeds[:count])
+    return liveness.watch(collector, cfg.worker_timeout_s)
 
 
 def push_weights(collector: BaseCollector, actor: TensorDictModuleBase) -> None:
     """Send the learner's current parameters and buffers (eps included) to every worker
-    (contiguous copies, which every collector kind accepts; see :func:`contiguous_`)."""
+    (contiguous copies, which every collector kind accepts; see :func:`contiguous_`).
+
+    Raises:
+        liveness.WorkerDied: a worker has ended (before the push or while acknowledging it).
+        liveness.WorkerHung: a worker did not acknowledge within ``worker_timeout_s``.
+    """
+    liveness.check_alive(collector, "a weight push")
     weights = TensorDict.from_module(actor).data.to("cpu").apply(torch.Tensor.contiguous)
     collector.update_policy_weights_(weights)
 
 
-def close_collector(collector: BaseCollector | None) -> None:
-    """Shut workers down; ``gc.collect`` avoids the exit hang of docs/training.md."""
+def close_collector(collector: BaseCollector | None, timeout_s: float = 10.0) -> None:
+    """Shut workers down within ``timeout_s`` (live ones are terminated, then killed, past
+    it); ``gc.collect`` avoids the exit hang of docs/training.md. With a dead worker the
+    pieces are taken apart without raising: the run is already ending on its error."""
     if collector is None:
         return
     try:
-        collector.shutdown()
+        if liveness.dead_worker(collector) is not None:
+            dismantle(collector, timeout_s)
+        else:
+            collector.shutdown(timeout=timeout_s)
     finally:
         del collector
         gc.collect()

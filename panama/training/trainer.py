@@ -26,6 +26,7 @@ from torchrl._utils import timeit
 from torchrl.collectors import BaseCollector
 
 from panama.env import EnvConfig
+from panama.training import liveness
 from panama.training.checkpoint import LAST, initial_weights, observation_shape, save_atomic
 from panama.training.collector import close_collector, finished_episodes, push_weights
 from panama.training.config import TrainConfig, flat_hparams
@@ -35,6 +36,7 @@ from panama.training.curriculum import (
     stage_env_config,
 )
 from panama.training.learner import Learner
+from panama.training.liveness import WorkerFailure
 from panama.training.pretraining import pretrain, store_demonstrations
 from panama.training.resume import CheckpointClock, read_resume, resume_run, run_payload
 from panama.training.run_logger import RunLogger, git_revision
@@ -137,7 +139,10 @@ class Trainer:
         """Train stage after stage until the stop stage graduates or a budget runs out.
 
         SIGINT/SIGTERM (Ctrl-C, a scheduler's kill) ask for a stop: the current iteration
-        ends, workers shut down, ``last.pt`` is written. A second signal stops at once.
+        ends, workers shut down, ``last.pt`` is written. A second signal stops at once. A
+        collector worker that dies or hangs (``panama.training.liveness``) ends the run too:
+        ``last.pt`` is written and the error, which then names the command that resumes,
+        goes on (exit code 1).
         """
         self.logger.progress(self.cfg.total_agent_steps, self.state.agent_steps)
         with self.stop:
@@ -145,6 +150,12 @@ class Trainer:
                 self._run_stages()
             except KeyboardInterrupt:
                 self.logger.event("interrupted", self.state.agent_steps, stage=self.state.stage)
+            except WorkerFailure as exc:  # saved first, so the message can say how to resume
+                self.logger.event("worker_failed", self.state.agent_steps,
+                                  stage=self.state.stage, error=str(exc))
+                close_collector(self.collector)
+                self.collector = None
+                raise exc.add_resume_hint(self.save(), self.run_dir) from exc.__cause__
             finally:
                 close_collector(self.collector)
                 self.collector = None
@@ -206,7 +217,7 @@ class Trainer:
             cfg, self.env_cfg, self.learner.actor, k, s.collector_generation
         )
         try:
-            batches = iter(self.collector)
+            batches = liveness.batches(self.collector, cfg.collector.worker_timeout_s)
             while True:
                 with timeit("collect"):
                     batch = next(batches)
