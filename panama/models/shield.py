@@ -22,6 +22,12 @@ longest (the highest priority) always makes progress. A learned ranking can inst
 agent back and forth for ever. An agent whose distance to its goal has not reached a new
 minimum for ``stall_steps`` steps ranks its moves by that distance (Q-values break ties) until
 it does, which gives it PIBT's progress back while every other agent follows the network.
+
+``swap`` (beyond the paper; False = CS-PIBT as published): PIBT+swap's technique on top of the
+ranking (:mod:`panama.mapf.cs_pibt`): an agent whose first preference is a step towards its goal
+onto an agent that must pass it head-on in a corridor steps away and pulls that agent through,
+when the corridor behind leads to a branching cell. With a ranking by distance (ties as PIBT
+breaks them), the shield's moves are PIBT's (``swap=False``) or PIBT+swap's (``swap=True``).
 """
 
 from __future__ import annotations
@@ -33,7 +39,13 @@ import torch
 
 from panama.env import keys as K
 from panama.env.conflicts import bumped_targets
-from panama.mapf.cs_pibt import STALL_STEPS, cs_pibt_batch, initial_priority, update_priority
+from panama.mapf.cs_pibt import (
+    STALL_STEPS,
+    SWAP,
+    cs_pibt_grid,
+    initial_priority,
+    update_priority,
+)
 from panama.maps.grid import ACTION_DELTAS
 from panama.models.policy import ACTION_VALUE
 
@@ -46,14 +58,20 @@ class CSPIBTShield:
         env: the PanamaEnv the policy acts in (its state gives cells, goals and distances).
         stall_steps: steps without a new closest approach to its goal after which an agent
             ranks its moves by distance (0 = never: the published CS-PIBT).
+        swap: add PIBT+swap's swap technique (False: the published CS-PIBT).
     """
 
-    def __init__(self, policy: Any, env: Any, stall_steps: int = STALL_STEPS) -> None:
+    def __init__(
+        self, policy: Any, env: Any, stall_steps: int = STALL_STEPS, swap: bool = SWAP
+    ) -> None:
         if stall_steps < 0:
             raise ValueError(f"stall_steps must be >= 0, got {stall_steps}")
+        if not isinstance(swap, bool):
+            raise ValueError(f"swap must be True or False, got {swap!r}")
         self.policy = policy
         self.env = env
         self.stall_steps = int(stall_steps)
+        self.swap = swap
         self._priority: np.ndarray | None = None  # (B, N) float64
         self._best: torch.Tensor | None = None  # (B, N) closest approach this episode
         self._stall: torch.Tensor | None = None  # (B, N) steps since it
@@ -84,6 +102,13 @@ class CSPIBTShield:
         self._stall = torch.where(closer, torch.zeros_like(d), self._stall + 1)
         return (self._stall >= self.stall_steps) & (d > 0)
 
+    def _distances(self, state: Any) -> np.ndarray:
+        """(B, N, H*W) int32 distance of every cell to each agent's goal (the swap technique
+        walks along corridors); cells that cannot reach it H*W + 1, as PIBT has them."""
+        d = state.paths[..., 0]  # (B, N, H*W), UNREACHABLE on walls and cut-off cells
+        far = self.env.height * self.env.width + 1
+        return torch.where(d < 0, far, d.to(torch.int32)).cpu().numpy()
+
     def __call__(self, td: Any) -> Any:
         td = self.policy(td)
         state = self.env.state
@@ -101,7 +126,9 @@ class CSPIBTShield:
         ranking = torch.argsort(key, dim=-1, descending=True, stable=True)  # (B, N, 5)
         ranked = torch.gather(targets, -1, ranking).cpu().numpy()
         cell = state.cell.cpu().numpy()
-        nxt = cs_pibt_batch(cell, ranked, self._priorities(state), self.env.height * self.env.width)
+        goal, dist = (state.goal.cpu().numpy(), self._distances(state)) if self.swap else (None, None)
+        nxt = cs_pibt_grid(cell, ranked, self._priorities(state), state.free.cpu().numpy(),
+                           self.env.width, goal, dist, self.swap)
         delta = nxt - cell  # (B, N): 0, -W, +W, -1, +1
         action = np.zeros_like(delta)
         for d, a in self._delta_to_action.items():
@@ -111,4 +138,4 @@ class CSPIBTShield:
         return td
 
 
-__all__ = ["STALL_STEPS", "CSPIBTShield"]
+__all__ = ["STALL_STEPS", "SWAP", "CSPIBTShield"]

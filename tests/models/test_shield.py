@@ -1,13 +1,23 @@
-"""CS-PIBT shield around a Q-value policy: it clears a blockage a greedy policy never clears."""
+"""CS-PIBT shield around a Q-value policy: it clears a blockage a greedy policy never clears, ranked
+by distance it is PIBT(+swap), and its episodes never break the rules."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
+import numpy as np
+import pytest
 import torch
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from panama.env import keys
+from panama.env.conflicts import bumped_targets
+from panama.mapf.checker import validate_solution
+from panama.mapf.pibt import Workspace, plan_pibt, prepare
+from panama.mapf.pibt_kernels import init_agent_priorities, set_new_config, step_agent_priorities
+from panama.maps import GridMap, largest_component, parse_ascii, sample_instance
 from panama.models.policy import ACTION_VALUE
 from panama.models.shield import CSPIBTShield
 
@@ -97,3 +107,129 @@ def test_a_stalled_agent_ranks_by_distance_until_it_gets_closer():
     # its count), so one move every third step: moves at t = 1, 4, 7, 10, 13, on its goal at 14
     assert _lone_agent(2, 30) == 14
     assert _lone_agent(1, 30) == 9  # stall_steps=1: moves at t = 0, 2, 4, 6, 8
+
+
+class PibtRanking:
+    """Q-values that rank each agent's actions as PIBT(+swap) sorts its candidates: a shadow
+    PIBT with the same seed makes the env's move, records it, and hands its orders over."""
+
+    def __init__(self, env, grid, starts, goals, seed: int, swap: bool) -> None:
+        self.env, self.swap = env, swap
+        self.problem = prepare(grid, starts, goals)
+        self.ws = Workspace(env.height * env.width, len(starts), seed)
+        self.prio = init_agent_priorities(self.problem.start, self.problem.dist, env.height * env.width)
+        self.expected: list[int] = []
+
+    def __call__(self, td):
+        p, ws = self.problem, self.ws
+        cell = self.env.state.cell[0].numpy().astype(np.int32)  # (N,)
+        targets = _action_targets(self.env)  # (1, N, 5)
+        order = np.argsort(-self.prio, kind="mergesort")
+        ws.aws[0] = 0  # agents PIBT never sorts (pulled by a swap) keep 0
+        q_to = np.full(len(cell), -1, dtype=np.int32)
+        assert set_new_config(cell, q_to, order, p.kernel_args, ws.arrays, self.swap)
+        q = np.zeros((1, len(cell), 5), dtype=np.float32)
+        for i in range(len(cell)):
+            row = ws.cand[i, : ws.aws[0, i]].tolist()
+            row = row[::-1] if ws.aws[2, i] != -1 else row  # PIBT's order before it reversed it
+            for a in range(5):
+                t = int(targets[0, i, a])
+                q[0, i, a] = -row.index(t) if row else -p.dist[i, t]
+        self.expected = q_to.tolist()
+        self.prio = step_agent_priorities(q_to, self.prio, p.dist)
+        td.set(ACTION_VALUE, torch.as_tensor(q))
+        td.set(keys.ACTION, torch.zeros(1, len(cell), dtype=torch.int64))
+        return td
+
+
+def _action_targets(env):
+    """(B, N, 5) flat target of each action (moves into walls or off the map stay)."""
+    s = env.state
+    return torch.stack([bumped_targets(s.cell, torch.full_like(s.cell, a), s.free, env.width)
+                        for a in range(5)], -1)
+
+
+POCKET = """
+#.###
+.....
+"""  # agents at the two ends of the bottom row trade places: classic PIBT livelocks here
+HAND_BUILT = {
+    "pocket": (POCKET, [[1, 0], [1, 4]], [[1, 4], [1, 0]]),
+    "corridor pass": (POCKET, [[1, 2], [1, 3], [0, 1]], [[1, 4], [1, 0], [1, 1]]),
+    "room of four": ("....\n.#..\n....", [[0, 0], [0, 3], [2, 0], [2, 3]],
+                     [[2, 3], [2, 0], [0, 3], [0, 0]]),
+}
+
+
+@pytest.mark.parametrize("swap", [False, True])
+@pytest.mark.parametrize("name", list(HAND_BUILT))
+def test_ranking_by_distance_makes_the_shield_pibt(name, swap):
+    # greedy + CS-PIBT = PIBT: with PIBT's own candidate orders as Q-values, every shielded move
+    # is PIBT's (swap=False) or PIBT+swap's (swap=True), and so is the whole episode
+    text, starts, goals = HAND_BUILT[name]
+    grid = parse_ascii(text)
+    for seed in range(2):
+        env = ascii_env(text, starts, goals, batch_size=[1], max_steps=30)
+        ranking = PibtRanking(env, grid, starts, goals, seed, swap)
+        shielded = CSPIBTShield(ranking, env, swap=swap)
+        td = env.set_state(starts, goals)
+        cells = [env.state.cell[0].tolist()]
+        for _ in range(30):
+            td = env.step(shielded(td))
+            cells.append(env.state.cell[0].tolist())
+            assert cells[-1] == ranking.expected
+            if bool(td.get(("next", keys.TERMINATED)).all()):
+                break
+            td = td.get("next")
+        plan = plan_pibt(grid, starts, goals, seed=seed, max_steps=30, swap=swap)
+        w = env.width
+        assert [[list(divmod(c, w)) for c in row] for row in cells] == plan.paths.tolist()
+        if name == "pocket":
+            assert plan.solved == swap  # the swap technique is what gets them past each other
+
+
+class RandomQ:
+    """Fresh random Q-values every step, from a seeded generator."""
+
+    def __init__(self, seed: int) -> None:
+        self.rng = torch.Generator().manual_seed(seed)
+
+    def __call__(self, td):
+        n = td.get(keys.VECTOR).shape[-2]
+        td.set(ACTION_VALUE, torch.rand(1, n, 5, generator=self.rng))
+        td.set(keys.ACTION, torch.zeros(1, n, dtype=torch.int64))
+        return td
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1), swap=st.booleans(), stall=st.sampled_from([0, 2]))
+def test_shielded_episodes_on_random_maps_never_break_the_rules(seed, swap, stall):
+    rng = np.random.default_rng(seed)
+    h, w = (int(x) for x in rng.integers(3, 8, size=2))
+    grid = GridMap(rng.random((h, w)) < 0.25)
+    if int(largest_component(grid).sum()) < 2:
+        grid = GridMap(np.zeros((h, w), dtype=bool))
+    n = int(rng.integers(2, min(8, int(largest_component(grid).sum())) + 1))
+    starts, goals = sample_instance(grid, n, rng, swap_fraction=1.0)
+    text = "\n".join("".join("#" if b else "." for b in row) for row in grid.blocked)
+    env = ascii_env(text, starts, goals, batch_size=[1], max_steps=40)
+    shielded = CSPIBTShield(RandomQ(seed), env, stall_steps=stall, swap=swap)
+    td = env.set_state(starts, goals)
+    cells = [env.state.cell[0].clone()]
+    for _ in range(40):
+        td = env.step(shielded(td))
+        cells.append(env.state.cell[0].clone())
+        if bool(td.get(("next", keys.TERMINATED)).all()):
+            break
+        td = td.get("next")
+    flat = torch.stack(cells).numpy()
+    paths = np.stack([flat // w, flat % w], axis=-1)
+    report = validate_solution(grid, starts, goals, paths)
+    assert {v.kind for v in report.violations} <= {"goal"}, report.errors
+    assert int(env.state.collisions.sum()) == 0  # executed as the shield decided
+
+
+def test_swap_must_be_a_bool():
+    env = ascii_env(LINE, [[0, 0]], [[0, 5]], batch_size=[1], max_steps=4)
+    with pytest.raises(ValueError, match="swap"):
+        CSPIBTShield(StayFirst(), env, swap="yes")
