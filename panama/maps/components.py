@@ -37,7 +37,7 @@ def _label(free: np.ndarray) -> np.ndarray:  # (H, W) bool -> (H, W) int32, -1 o
 
 def component_labels(blocked: np.ndarray) -> np.ndarray:
     """(H, W) bool obstacles -> (H, W) int32 component id per free cell, -1 on obstacles."""
-    return _label(~np.ascontiguousarray(blocked, dtype=bool))
+    return _label(~np.ascontiguousarray(as_blocked(blocked), dtype=bool))
 
 
 def largest_component(grid: GridMap | np.ndarray) -> np.ndarray:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from panama.maps.components import largest_component
-from panama.maps.grid import GridMap
+from panama.maps.grid import GridMap, check_cells
 
 
 def empty_map(height: int, width: int) -> GridMap:
@@ -134,6 +134,7 @@ def warehouse_map(
     b = 1 if border else 0
     inner_w = 2 * side_margin + shelves_per_row * shelf_length + (shelves_per_row - 1) * aisle
     inner_h = 2 * end_margin + shelf_rows * shelf_depth + (shelf_rows - 1) * aisle
+    check_cells(inner_h + 2 * b, inner_w + 2 * b)
     blocked = np.zeros((inner_h + 2 * b, inner_w + 2 * b), dtype=bool)
     if border:
         blocked[[0, -1], :] = True
@@ -150,6 +151,8 @@ def warehouse_map(
 def maze_map(height: int, width: int, corridor: int, seed: int = 0) -> GridMap:
     """A perfect maze (randomized depth-first search) with ``corridor``-wide passages and walls."""
     _check_size(height, width)
+    if corridor < 1:
+        raise ValueError(f"maze corridor width must be >= 1, got {corridor}")
     rng = np.random.default_rng(seed)
     n_r, n_c = (
         max(1, (height + corridor) // (2 * corridor)),
@@ -189,3 +192,4 @@ def maze_map(height: int, width: int, corridor: int, seed: int = 0) -> GridMap:
 def _check_size(height: int, width: int) -> None:
     if height < 1 or width < 1:
         raise ValueError(f"map size must be positive, got {height}x{width}")
+    check_cells(height, width)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -13,6 +14,33 @@ from panama.utils.cache import content_hash
 ACTION_DELTAS = np.array([[0, 0], [-1, 0], [1, 0], [0, -1], [0, 1]], dtype=np.int64)  # (5, 2)
 ACTION_DELTAS.setflags(write=False)
 ACTION_NAMES = ("stay", "up", "down", "left", "right")
+
+# The largest map built or loaded, in cells (the largest MovingAI maps have about 1M): a typo
+# such as random-100000-100000-10 is refused before numpy tries to allocate tens of GiB.
+DEFAULT_MAX_CELLS = 2**24
+MAX_CELLS_VARIABLE = "PANAMA_MAX_MAP_CELLS"
+
+
+def max_cells() -> int:
+    """The cell limit: ``$PANAMA_MAX_MAP_CELLS`` when set (a positive integer), else 2**24."""
+    text = os.environ.get(MAX_CELLS_VARIABLE)
+    if text is None:
+        return DEFAULT_MAX_CELLS
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise ValueError(f"{MAX_CELLS_VARIABLE} must be a positive integer, got {text!r}")
+    return value
+
+
+def check_cells(height: int, width: int) -> None:
+    """A ValueError, before any allocation, for a map of more than :func:`max_cells` cells."""
+    limit = max_cells()
+    if height * width > limit:
+        raise ValueError(f"a {height}x{width} map has {height * width} cells, over the limit of "
+                         f"{limit} (set {MAX_CELLS_VARIABLE} to allow larger maps)")
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ import numpy as np
 
 from panama.maps.components import largest_component
 from panama.maps.generators import maze_map, warehouse_map
-from panama.maps.grid import GridMap
+from panama.maps.grid import GridMap, check_cells
 
 
 def _split(rect: tuple[int, int, int, int], rng: np.random.Generator, max_block: int,
@@ -48,6 +48,7 @@ def city_map(height: int, width: int, seed: int = 0, max_block: int = 12) -> Gri
     with a few scattered obstacles. One connected free component (the rest is blocked)."""
     if height < 5 or width < 5:
         raise ValueError(f"city map must be at least 5x5, got {height}x{width}")
+    check_cells(height, width)
     if max_block < 3:
         raise ValueError(f"max_block must be >= 3, got {max_block}")
     rng = np.random.default_rng(seed)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from panama.maps.errors import MapFormatError
-from panama.maps.grid import GridMap
+from panama.maps.grid import GridMap, check_cells
 from panama.maps.instances import first_duplicate
 
 # MovingAI terrain: '.', 'G', 'S' passable; '@', 'O', 'T', 'W' blocked (W = water).
@@ -69,6 +69,10 @@ def parse_map_text(text: str, source: str | Path = "<string>", name: str | None 
         raise MapFormatError(source, 2, "height and width must be integers") from exc
     if height <= 0 or width <= 0:
         raise MapFormatError(source, 2, f"height and width must be positive, got {height}x{width}")
+    try:
+        check_cells(height, width)
+    except ValueError as exc:
+        raise MapFormatError(source, 2, str(exc)) from None
     rows = lines[idx : idx + height]
     if len(rows) < height:
         raise MapFormatError(

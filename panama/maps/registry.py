@@ -72,7 +72,10 @@ def make_map(name: str | Path, seed: int = 0) -> GridMap:
     for pattern, build in _FAMILIES.values():
         match = pattern.fullmatch(text)
         if match:
-            return build(match, seed)
+            try:
+                return build(match, seed)
+            except ValueError as exc:  # the generator's parameter check, with the name given
+                raise ValueError(f"map {text!r}: {exc}") from None
     raise ValueError(
         f"unknown map {text!r}: expected a .map path or a family name like "
         f"{', '.join(MAP_FAMILIES)}"
