@@ -17,6 +17,7 @@ Files written before the marker existed (``format == 1`` alone) still load.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import random
 from dataclasses import asdict, dataclass
@@ -80,12 +81,31 @@ def set_rng_state(state: dict[str, Any]) -> None:
     random.setstate((version, tuple(internal), gauss))
 
 
+class CheckpointWriteError(OSError):
+    """A checkpoint could not be written (disk full, run dir not writable); names the file."""
+
+
 def save_atomic(payload: dict[str, Any], path: Path) -> Path:
-    """``torch.save`` to ``path.tmp`` then ``os.replace``: readers see the old or the new file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """``torch.save`` to ``path.tmp`` then ``os.replace``: readers see the old or the new file.
+
+    Raises:
+        CheckpointWriteError: the write failed; it names ``path`` and the cause (torch reports a
+            full disk as ``[enforce fail at inline_container.cc...]``, with no path), the
+            ``.tmp`` is removed and an earlier file at ``path`` is left as it was.
+    """
     tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        torch.save(payload, tmp)
+        os.replace(tmp, path)
+    except Exception as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        kept = " (the previous file there is unchanged)" if path.is_file() else ""
+        raise CheckpointWriteError(
+            f"cannot write checkpoint {path}{kept}: {_first_line(exc)} (is the disk full, or "
+            f"the directory {path.parent} not writable?)"
+        ) from exc
     return path
 
 
@@ -127,7 +147,34 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
             f"{_first_line(exc)})"
         ) from exc
     check_format(payload, file)
+    check_finite(payload, file)
     return payload
+
+
+WEIGHT_KEYS = ("model", "target")  # the networks' state dicts in a checkpoint
+_NAMED = 4  # tensors listed in the message
+
+
+def check_finite(payload: dict[str, Any], file: Path | str) -> None:
+    """Raise CheckpointError naming every network tensor with NaN or infinite values.
+
+    A diverged run writes such weights like any others; loaded, they give a policy whose
+    Q-values are all NaN (argmax picks action 0, every agent stays: 0 % success, no error).
+    """
+    bad = []
+    for key in WEIGHT_KEYS:
+        for name, t in (payload.get(key) or {}).items():
+            if isinstance(t, torch.Tensor) and t.is_floating_point():
+                count = int((~torch.isfinite(t)).sum())
+                if count:
+                    bad.append(f"{key}.{name} ({count} of {t.numel()} values)")
+    if bad:
+        more = f" and {len(bad) - _NAMED} more" if len(bad) > _NAMED else ""
+        raise CheckpointError(
+            f"{file}: non-finite weights (NaN or inf) in {', '.join(bad[:_NAMED])}{more}: the "
+            "run that wrote it diverged; load an earlier checkpoint (stage<k>.pt, or a copy "
+            "of last.pt from before)"
+        )
 
 
 def check_format(payload: Any, file: Path | str) -> None:
