@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from panama.evaluation.benchmark.config import BenchmarkConfig
-from panama.mapf.cs_pibt import STALL_STEPS
+from panama.mapf.cs_pibt import STALL_STEPS, SWAP
 from panama.utils.ray_runtime import RayConfig
 from panama.utils.validate import require_in, require_int, require_number, require_range
 
@@ -92,6 +92,9 @@ class EvalConfig:
         shield_stall_steps: ``<policy>_cs`` entries: an agent that has not come closer to its
             goal for this many steps ranks its moves by distance until it does (0 = CS-PIBT as
             published; ``panama.models.shield``).
+        shield_swap: ``<policy>_cs`` entries: the shield adds PIBT+swap's swap technique, so
+            two agents that meet head-on in a corridor get past each other (false = CS-PIBT
+            as published; ``panama.models.shield``, docs/deployment.md for the measurement).
         device: torch device of learned-policy rollouts.
         progress: show a tqdm progress bar over instances.
         save_paths: write ``paths.npz`` (every solution, reloadable with ``load_paths``).
@@ -127,6 +130,7 @@ class EvalConfig:
     ray: RayConfig = field(default_factory=RayConfig)
     rollout_batch: int = 16
     shield_stall_steps: int = STALL_STEPS
+    shield_swap: bool = SWAP
     device: str = "cpu"
     progress: bool = True
     save_paths: bool = True
@@ -164,6 +168,7 @@ class EvalConfig:
         self.network = list(dict.fromkeys(_as_bool("network", v) for v in _as_list(self.network)))
         if not self.network:
             raise ValueError("network must be true, false or a list of them")
+        self.shield_swap = _as_bool("shield_swap", self.shield_swap)
         for name, lo in (
             ("max_steps", 1),
             ("workers", 0),

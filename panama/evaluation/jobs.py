@@ -54,9 +54,12 @@ class JobResult:
 def job_digest(job: Job) -> str:
     """What makes a job's result (policy, settings, instances), hashed: its name in the
     journal, independent of its position in the job list."""
+    settings = asdict(job.settings)
+    if not settings["shield_swap"]:  # added later: journals written before it still match
+        del settings["shield_swap"]
     spec = {
         "policy": asdict(job.policy),
-        "settings": asdict(job.settings),
+        "settings": settings,
         "link_metrics": job.link_metrics,
         "instances": [
             [i.key, i.map_source, i.map_seed, i.starts.tolist(), i.goals.tolist()]
@@ -85,7 +88,7 @@ def make_jobs(
         for seed in cfg.seeds:
             settings = Settings(
                 cfg.max_steps, float(cfg.time_limit_s), seed, network, cfg.wireless_seed,
-                cfg.device, cfg.shield_stall_steps,
+                cfg.device, cfg.shield_stall_steps, shield_swap=cfg.shield_swap,
             )
             for spec in policies:
                 chunks = (

@@ -140,7 +140,11 @@ def run_env_policy(
         policy = net if learned else RandomPolicy(settings.seed)
         env = instance_env(base, todo, dataclasses.replace(settings, max_steps=steps))
         shielded = spec.kind == "shielded"
-        act = CSPIBTShield(policy, env, settings.shield_stall_steps) if shielded else policy
+        act = (
+            CSPIBTShield(policy, env, settings.shield_stall_steps, settings.shield_swap)
+            if shielded
+            else policy
+        )
         return rollout(env, act, todo, settings.seed)
 
     try:

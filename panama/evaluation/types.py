@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from panama.mapf.cs_pibt import STALL_STEPS
+from panama.mapf.cs_pibt import STALL_STEPS, SWAP
 from panama.mapf.types import SavedSolution
 
 
@@ -50,6 +50,7 @@ class Settings:
     wireless_seed: int = 0
     device: str = "cpu"
     shield_stall_steps: int = STALL_STEPS  # EvalConfig.shield_stall_steps
+    shield_swap: bool = SWAP  # EvalConfig.shield_swap
 
 
 @dataclass

@@ -12,10 +12,12 @@ from panama.env import EnvConfig, keys
 from panama.evaluation import rollout as rollout_mod
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.instances import Instance
+from panama.evaluation.jobs import job_digest, make_jobs
 from panama.evaluation.policies import resolve_policy
 from panama.evaluation.rollout import RandomPolicy, instance_env, rollout, run_env_policy
 from panama.evaluation.runner import outcome_to_row, run_evaluation
-from panama.evaluation.types import Settings
+from panama.evaluation.types import PolicySpec, Settings
+from panama.models.policy import ACTION_VALUE
 
 SETTINGS = Settings(max_steps=12, time_limit_s=1.0, seed=0, network=False)
 
@@ -126,3 +128,33 @@ def test_real_checkpoint_from_training_runs(tmp_path: Path):
         assert not out.error, out.error
         row, _ = outcome_to_row(inst, spec, SETTINGS, out, link_metrics=False)
         assert row.valid and row.steps <= SETTINGS.max_steps
+
+
+def test_shield_swap_reaches_the_shield(monkeypatch: pytest.MonkeyPatch):
+    seen: list[tuple[int, bool]] = []
+
+    class Spy(rollout_mod.CSPIBTShield):
+        def __init__(self, policy, env, stall_steps, swap):
+            seen.append((stall_steps, swap))
+            super().__init__(policy, env, stall_steps, swap)
+
+    def q_values(td):  # FollowPlan's action on top
+        td = FollowPlan(8)(td)
+        td.set(ACTION_VALUE, torch.nn.functional.one_hot(td.get(keys.ACTION), 5))
+        return td
+
+    monkeypatch.setattr(rollout_mod, "CSPIBTShield", Spy)
+    monkeypatch.setattr(rollout_mod, "load_policy_checkpoint",
+                        lambda path, device="cpu": (q_values, EnvConfig()))
+    spec = PolicySpec("stand_in_cs", "shielded", "stand-in.pt")
+    for swap in (False, True):
+        settings = Settings(max_steps=12, time_limit_s=1.0, seed=0, network=False,
+                            shield_stall_steps=3, shield_swap=swap)
+        outs = run_env_policy(spec, [A, B], settings)
+        assert not outs[0].error and seen[-1] == (3, swap)
+    jobs = [make_jobs(EvalConfig(shield_swap=swap, progress=False), [A], [spec])[0]
+            for swap in (False, True)]
+    assert job_digest(jobs[0]) != job_digest(jobs[1])  # a resumed run never mixes the two
+    assert EvalConfig(shield_swap="true").shield_swap is True
+    with pytest.raises(ValueError, match="shield_swap"):
+        EvalConfig(shield_swap="maybe")
