@@ -19,6 +19,7 @@ families (``empty``, ``warehouse``) have a single layout that every env shares.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import torch
@@ -159,13 +160,18 @@ def shares_map(reserved: frozenset[int], pool_size: int, env_seed: int) -> bool:
 
 @torch.no_grad()
 def greedy_evaluation(
-    policy: TensorDictModuleBase, env: EnvBase, seed: int, device: torch.device | str = "cpu"
+    policy: TensorDictModuleBase,
+    env: EnvBase,
+    seed: int,
+    device: torch.device | str = "cpu",
+    progress: Callable[[float], None] | None = None,
 ) -> dict[str, float]:
     """Run the first episode of every env row greedily; mean episode metrics over the rows.
 
     ``env`` is a batched PanamaEnv ``[E]``; each of its E rows plays one episode (no auto-reset,
     rows that finished early are stepped but ignored). Returns ``success`` (share of episodes
     with all agents on their goals) and the means of the env's other episode metrics.
+    ``progress`` is called with the number of episodes that ended at each step.
     """
     env.set_seed(seed)
     td = env.reset()
@@ -182,6 +188,8 @@ def greedy_evaluation(
             new = td.get((keys.NEXT, keys.DONE)).reshape(rows) & ~finished
             final[new] = episode[new]
             finished |= new
+            if progress is not None:
+                progress(int(new.sum()))
             if finished.all():
                 break
             td = step_mdp(td)
@@ -205,6 +213,7 @@ def shielded_evaluation(
     seed: int,
     device: torch.device | str = "cpu",
     stall_steps: int = 2,
+    progress: Callable[[float], None] | None = None,
 ) -> dict[str, float]:
     """:func:`greedy_evaluation` with the joint move settled by CS-PIBT over the policy's
     Q-values (``panama.models.shield.CSPIBTShield``, as ``panama_cs`` runs): same episodes,
@@ -212,7 +221,7 @@ def shielded_evaluation(
     from panama.models.shield import CSPIBTShield
 
     shield = CSPIBTShield(_OnDevice(policy, device), env, stall_steps)
-    return greedy_evaluation(shield, env, seed, env.device)  # type: ignore[arg-type]
+    return greedy_evaluation(shield, env, seed, env.device, progress)  # type: ignore[arg-type]
 
 
 def episode_means(episodes: TensorDictBase) -> dict[str, float]:

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,7 @@ from tensordict.nn import TensorDictModuleBase
 from panama.env import EnvConfig, make_env
 from panama.training.demo_replay import PlanBatch, path_actions, plan_batch, replay_plans
 from panama.training.demo_starts import DEADLOCK_STEPS, EpisodeStarts, policy_starts, start_range
+from panama.training.progress import BAR_FORMAT
 from panama.training.transitions import MASK  # (E, T) bool: the step exists
 from panama.utils.validate import require_bool, require_in, require_int, require_number
 
@@ -152,6 +154,7 @@ def expert_rollouts(
     progress: bool = False,
     start_policy: TensorDictModuleBase | None = None,
     start_steps: tuple[int, int] | None = None,
+    advance: Callable[[float], None] | None = None,
 ) -> tuple[TensorDict, dict[str, float | str]]:
     """Plan episodes of ``env_cfg``'s training distribution and replay them in PanamaEnv.
 
@@ -167,7 +170,7 @@ def expert_rollouts(
         seed: seed of the env (its map pool and episodes) and of the planners.
         time_limit_s: per-instance limit of anytime planners.
         batch: env rows reset, planned and stepped together.
-        progress: show a tqdm bar over solved episodes.
+        progress: show a tqdm bar over the episodes (when ``advance`` is None).
         start_policy: recovery demonstrations: a greedy policy (reads the env's TensorDict,
             writes ``("agents", "action")``, e.g. ``load_policy(...)[0]``) that each row plays
             from its reset before the planner takes over (see ``policy_starts``). None: every
@@ -175,6 +178,9 @@ def expert_rollouts(
         start_steps: inclusive range the per-row number of policy steps is drawn from (seeded);
             default ``(1, max(1, max_steps // 2))``. Checked, but unused without
             ``start_policy``.
+        advance: called with the work done, in episodes: half an episode when it is planned,
+            the other half when it is replayed in the env (which of the two takes longer
+            depends on the planner), so a caller's bar over ``episodes`` moves evenly.
 
     Returns:
         ``(demos, stats)``. ``demos`` is ``[E, T]`` (E = ``episodes`` unless the bounded number
@@ -202,10 +208,12 @@ def expert_rollouts(
     starts: list[EpisodeStarts] = []
     solved = 0
     bar = None
-    if progress:
+    if progress and advance is None:
         from tqdm import tqdm
 
-        bar = tqdm(total=episodes, desc=f"demos ({planner})", unit="ep")
+        bar = tqdm(total=episodes, desc=f"demonstrations ({planner})", unit="ep",
+                   bar_format=BAR_FORMAT)
+        advance = bar.update
     for _ in range(_MAX_BATCH_FACTOR * math.ceil(episodes / env.batch_size[0])):
         if solved == episodes:
             break
@@ -223,10 +231,8 @@ def expert_rollouts(
         planner_s += time.perf_counter() - t1
         env_s += t1 - t0
         solved += len(plans[-1].kept)
-        if bar is not None:
-            bar.update(len(plans[-1].kept))
-    if bar is not None:
-        bar.close()
+        if advance is not None:
+            advance(0.5 * len(plans[-1].kept))
     unsolved = sum(p.unsolved for p in plans)
     if not solved:
         raise RuntimeError(
@@ -246,6 +252,10 @@ def expert_rollouts(
             if len(plan.kept):
                 out = replay_plans(env, td, plan, out, first, (solved, int(length.max())))
                 first += len(plan.kept)
+                if advance is not None:
+                    advance(0.5 * len(plan.kept))
+    if bar is not None:
+        bar.close()
     assert out is not None
     out.set(MASK, torch.arange(out.shape[1]) < torch.from_numpy(length)[:, None])
     env_s += time.perf_counter() - t0

@@ -17,6 +17,7 @@ from panama.env import EnvConfig
 from panama.training.config import TrainConfig
 from panama.training.demos import expert_rollouts, resolve_planner
 from panama.training.learner import Learner
+from panama.training.progress import RunProgress
 from panama.training.run_logger import RunLogger
 from panama.training.run_state import StopSignals, TrainState
 from panama.training.transitions import per_agent_transitions
@@ -47,6 +48,8 @@ def store_demonstrations(
     start_policy: Any = None,
     chunk_agent_steps: int = 200_000,
     episodes: int | None = None,
+    progress: RunProgress | None = None,
+    label: str = "demonstrations",
 ) -> DemoReport:
     """Plan stage ``k``'s instances, replay them in the env, store them first (protected).
 
@@ -55,7 +58,8 @@ def store_demonstrations(
     resets (``episodes`` overrides either count). Made in chunks of at most
     ``chunk_agent_steps`` agent-steps (counted at max_steps): observations take ~7 KB per
     agent-step in float32 before the compact encoding, so the whole set is never in memory at
-    once. Each chunk's env draws its own map pool.
+    once. Each chunk's env draws its own map pool. ``progress`` shows a bar over the episodes,
+    labelled ``<label> (<planner>)``.
     """
     d, a = cfg.demos, cfg.algo
     recovery = start_policy is not None
@@ -68,12 +72,14 @@ def store_demonstrations(
     before = len(rb)
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # the env's small copies stall with 2 threads on a busy box
-    with timeit("demos"):
+    bars = progress or RunProgress(bars=False)
+    with timeit("demos"), bars.task(f"{label} ({planner})", episodes, "ep") as advance:
         for i, start in enumerate(range(0, episodes, chunk)):
             seed = d.seed + 1009 * k + 100_003 * i + (50_021 if recovery else 0)
             count = min(chunk, episodes - start)
             batch, stats = expert_rollouts(
-                env_cfg, planner, count, seed, d.time_limit_s, start_policy=start_policy
+                env_cfg, planner, count, seed, d.time_limit_s, start_policy=start_policy,
+                advance=advance,
             )
             rb.extend(per_agent_transitions(batch, a.n_step, a.gamma, expert=True))
             for name, value in stats.items():  # counts and seconds add up over chunks
@@ -97,25 +103,28 @@ def pretrain(
 ) -> None:
     """DQfD's pretraining: ``updates`` learning steps on the buffer's demonstrations alone.
 
-    Logged as ``pretrain/*`` every 100 steps; a stop signal ends it after the current chunk.
+    Logged as ``pretrain/*`` every 100 steps, with a bar over the steps (``logger.bars``); a
+    stop signal ends it after the current chunk.
     """
     s, chunk = state, 100
     done = 0
-    while done < updates:
-        steps = min(chunk, updates - done)
-        with timeit("pretrain"):
-            metrics = learner.learn(rb, beta, steps)
-        done += steps
-        s.updates += steps
-        s.stage_updates += steps
-        s.pretrain_updates += steps
-        logger.scalars(
-            {f"pretrain/{n.split('/', 1)[1]}": v for n, v in metrics.items()}
-            | {"pretrain/updates": float(s.pretrain_updates)},
-            step=s.agent_steps,
-        )
-        if stop.requested:
-            return
+    with logger.bars.task("pretraining", updates, "update") as advance:
+        while done < updates:
+            steps = min(chunk, updates - done)
+            with timeit("pretrain"):
+                metrics = learner.learn(rb, beta, steps)
+            done += steps
+            advance(steps)
+            s.updates += steps
+            s.stage_updates += steps
+            s.pretrain_updates += steps
+            logger.scalars(
+                {f"pretrain/{n.split('/', 1)[1]}": v for n, v in metrics.items()}
+                | {"pretrain/updates": float(s.pretrain_updates)},
+                step=s.agent_steps,
+            )
+            if stop.requested:
+                return
 
 
 __all__ = ["DemoReport", "pretrain", "store_demonstrations"]

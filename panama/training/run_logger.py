@@ -1,5 +1,6 @@
 """Run outputs: metrics through TorchRL loggers (CSV always, wandb offline by default,
-TensorBoard optional), an ``events.jsonl`` of curriculum events, the git revision, a tqdm bar.
+TensorBoard optional), an ``events.jsonl`` of curriculum events, the git revision, and the
+progress bars (``panama.training.progress``: the run's bar names its stage and phase).
 
 wandb is imported only when the ``wandb`` backend is selected; ``WANDB_MODE`` from the user's
 environment wins over ``logger.wandb_mode`` (default ``offline``: nothing leaves the machine).
@@ -19,6 +20,7 @@ from typing import Any
 
 from torchrl.record.loggers import Logger, get_logger
 
+from panama.training.progress import RunProgress
 from panama.utils.validate import require_in, require_int
 
 log = logging.getLogger("panama.training")
@@ -34,7 +36,9 @@ class LoggerConfig:
         wandb_mode: ``offline`` (default), ``online`` or ``disabled``; $WANDB_MODE wins.
         log_interval_batches: collector batches between two metric rows.
         episode_window: recent episodes averaged in the progress bar / ``train/recent_*``.
-        progress_bar: show a tqdm bar (frames/s, epsilon, recent success, stage).
+        progress_bar: show tqdm bars: the run's (agent-steps/s, epsilon, recent success,
+            stage; its description names the phase) and one per long phase
+            (demonstrations, pretraining, evaluation rounds).
     """
 
     backends: list[str] = field(default_factory=lambda: ["csv", "wandb"])
@@ -81,7 +85,8 @@ def git_revision(cwd: Path | None = None) -> str:
 
 
 class RunLogger:
-    """Fan-out of scalars to the selected TorchRL loggers, plus events and the progress bar."""
+    """Fan-out of scalars to the selected TorchRL loggers, plus events and the progress bars
+    (:attr:`bars`, a :class:`~panama.training.progress.RunProgress`)."""
 
     def __init__(
         self,
@@ -101,7 +106,7 @@ class RunLogger:
         for logger in self.loggers:
             logger.log_hparams(hparams)
         self._events = (run_dir / "events.jsonl").open("a")
-        self._bar: Any = None
+        self.bars = RunProgress(cfg.progress_bar)
         t0 = time.monotonic()
         self.clock = clock or (lambda: time.monotonic() - t0)
 
@@ -139,26 +144,14 @@ class RunLogger:
         log.info("%s %s", kind, json.dumps(fields))
 
     def progress(self, total: int | None, initial: int) -> None:
-        if self.cfg.progress_bar:
-            from tqdm import tqdm
-
-            self._bar = tqdm(
-                total=total or None,
-                initial=initial,
-                unit="agent-step",
-                unit_scale=True,
-                dynamic_ncols=True,
-                smoothing=0.1,
-            )
+        """Open the run's bar (agent-steps) at ``initial``."""
+        self.bars.start(total, initial)
 
     def advance(self, agent_steps: int, **postfix: Any) -> None:
-        if self._bar is not None:
-            self._bar.update(agent_steps)
-            self._bar.set_postfix(postfix, refresh=False)
+        self.bars.advance(agent_steps, **postfix)
 
     def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
+        self.bars.close()
         self._events.close()
         for logger in self.loggers:
             experiment = getattr(logger, "experiment", None)

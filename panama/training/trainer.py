@@ -203,8 +203,10 @@ class Trainer:
             max_steps=stage.max_steps,
         )
         self.logger.scalars({"curriculum/stage": float(k)}, step=s.agent_steps)
+        self.logger.bars.stage(f"stage {k} {stage.name}")
         if (spent := self._budget_left()) is not None:
             return spent
+        self.logger.bars.phase("building the stage's buffer and evaluation envs")
         # replay buffer: new and empty for each stage; beta restarts with it (or continues
         # its schedule when resumed mid-stage)
         self.rb, self.beta = make_stage_buffer(cfg, self.obs, self.run_dir, self._beta_state)
@@ -213,9 +215,11 @@ class Trainer:
         if cfg.demos.enabled and (outcome := self._dqfd_phase(k, envs)):
             return outcome
         s.collector_generation += 1
+        self.logger.bars.phase("starting the collector workers")
         self.collector = make_stage_collector(
             cfg, self.env_cfg, self.learner.actor, k, s.collector_generation
         )
+        self.logger.bars.phase("collecting and learning")
         try:
             batches = liveness.batches(self.collector, cfg.collector.worker_timeout_s)
             while True:
@@ -238,6 +242,7 @@ class Trainer:
         demonstrations from the pretrained policy's states and more pretraining. A resumed
         stage remakes the same demonstrations and skips the pretraining already done."""
         d, s = self.cfg.demos, self.state
+        self.logger.bars.phase("DQfD: demonstrations, then pretraining")
         self._add_demonstrations(k)
         if s.stage_updates < d.pretrain_updates and (
             outcome := self._pretrain_until(d.pretrain_updates, k, envs)
@@ -252,7 +257,9 @@ class Trainer:
     def _add_demonstrations(self, k: int, recovery: bool = False) -> None:
         """Store stage ``k``'s demonstrations (recovery ones start from the current policy)."""
         report = store_demonstrations(
-            self.rb, self.cfg, self.env_cfg, k, start_policy=self.policy if recovery else None
+            self.rb, self.cfg, self.env_cfg, k, start_policy=self.policy if recovery else None,
+            progress=self.logger.bars,
+            label="recovery demonstrations" if recovery else "demonstrations",
         )
         self.state.demo_transitions += report.added
         self.logger.event(
@@ -273,7 +280,9 @@ class Trainer:
         for j in range(k):
             env_j = stage_env_config(cfg.env, cfg.curriculum.stages[j])
             report = store_demonstrations(self.rb, cfg, env_j, j,
-                                          episodes=cfg.demos.rehearsal_episodes)
+                                          episodes=cfg.demos.rehearsal_episodes,
+                                          progress=self.logger.bars,
+                                          label=f"rehearsal of stage {j}")
             self.state.demo_transitions += report.added
             self.logger.event("rehearsal_demonstrations", self.state.agent_steps, stage=k,
                               of_stage=j, planner=report.planner, protected=report.protected,
@@ -339,10 +348,12 @@ class Trainer:
         cfg, s = self.cfg, self.state
         cur = cfg.curriculum
         with timeit("eval"):
-            result = self._evaluations(eval_env, cur.eval_seed + k)
+            result = self._evaluations(eval_env, cur.eval_seed + k, cur.eval_episodes)
             heldout: dict[str, float] = {}
             if heldout_env is not None:  # reported only; graduation uses the stage's own
-                heldout = self._evaluations(heldout_env, cur.heldout_seed + k)
+                heldout = self._evaluations(
+                    heldout_env, cur.heldout_seed + k, cur.heldout_episodes, "held-out"
+                )
         self.logger.scalars(
             {f"eval/{n}": v for n, v in result.items()}
             | {f"eval/heldout_{n}": v for n, v in heldout.items()}
@@ -359,15 +370,20 @@ class Trainer:
             return True
         return False
 
-    def _evaluations(self, env: Any, seed: int) -> dict[str, float]:
-        """Greedy metrics on ``env``'s episodes, and with ``curriculum.eval_shield`` the same
-        episodes under the CS-PIBT shield (``shield_*``)."""
-        cur = self.cfg.curriculum
-        out = greedy_evaluation(self.policy, env, seed, self.device)
+    def _evaluations(
+        self, env: Any, seed: int, episodes: int, which: str = ""
+    ) -> dict[str, float]:
+        """Greedy metrics on ``env``'s ``episodes`` episodes, and with ``curriculum.eval_shield``
+        the same episodes under the CS-PIBT shield (``shield_*``); a labelled bar over each."""
+        cur, bars = self.cfg.curriculum, self.logger.bars
+        label = f"{which} evaluation".strip()
+        with bars.task(label, episodes, "ep") as advance:
+            out = greedy_evaluation(self.policy, env, seed, self.device, progress=advance)
         if cur.eval_shield:
-            shielded = shielded_evaluation(
-                self.policy, env, seed, self.device, cur.shield_stall_steps
-            )
+            with bars.task(f"{label} (shielded)", episodes, "ep") as advance:
+                shielded = shielded_evaluation(
+                    self.policy, env, seed, self.device, cur.shield_stall_steps, progress=advance
+                )
             out |= {f"shield_{n}": v for n, v in shielded.items()}
         return out
 

@@ -115,7 +115,7 @@ def test_after_iteration_reports_heldout_next_to_the_stage_evaluation(
     cur = tr.cfg.curriculum
     calls, scalars = [], []
 
-    def fake_eval(policy, env, seed, device):  # the stage's own env graduates, held-out does not
+    def fake_eval(policy, env, seed, device, progress=None):  # own graduates, held-out not
         calls.append((env, seed))
         return {"success": 1.0, "length": 5.0} if env == "own" else {"success": 0.25, "length": 9.0}
 
@@ -160,9 +160,9 @@ def test_with_eval_shield_the_stage_graduates_on_the_shielded_success(
     tr = _smoke_trainer(tmp_path, "curriculum.eval_shield=true", "curriculum.heldout_episodes=0")
     scalars = []
     monkeypatch.setattr(trainer_module, "greedy_evaluation",
-                        lambda policy, env, seed, device: {"success": 0.5})
+                        lambda policy, env, seed, device, progress=None: {"success": 0.5})
     monkeypatch.setattr(trainer_module, "shielded_evaluation",
-                        lambda policy, env, seed, device, stall: {"success": 1.0})
+                        lambda policy, env, seed, device, stall, progress=None: {"success": 1.0})
     monkeypatch.setattr(tr.logger, "scalars", lambda values, step: scalars.append(values))
     batch = make_train_env(tr.env_cfg, 2, seed=1).rollout(4)
     tr.state.stage_agent_steps = tr.cfg.curriculum.eval_interval_agent_steps
