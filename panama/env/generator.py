@@ -136,6 +136,7 @@ class ScenarioInstances(InstanceGenerator):
             if map_path is None:
                 raise ValueError(f"cannot find {self.scen.map_name} for {scenario}; "
                                  f"set EnvConfig.map to its .map path")
+        self.scen.check_map_file(map_path, "EnvConfig.map")
         self.grid = make_map(str(map_path))
         self.scen.check_against(self.grid)
 

@@ -14,7 +14,13 @@ from typing import Any
 from panama.evaluation.benchmark.config import BenchmarkConfig
 from panama.mapf.cs_pibt import STALL_STEPS, SWAP
 from panama.utils.ray_runtime import RayConfig
-from panama.utils.validate import require_in, require_int, require_number, require_range
+from panama.utils.validate import (
+    require_in,
+    require_int,
+    require_ints,
+    require_number,
+    require_range,
+)
 
 DEFAULT_FAMILY = "random-32-32-10"
 EXECUTORS = ("local", "ray")
@@ -159,10 +165,10 @@ class EvalConfig:
         self.scenarios = [str(s) for s in _as_list(self.scenarios)]
         if self.scenarios and self.instances.family is not None:
             raise ValueError("give either scenarios= or instances.family=, not both")
-        self.agents = [int(n) for n in _as_list(self.agents)]
+        self.agents = require_ints("agents", _as_list(self.agents))
         if not self.agents or min(self.agents) < 1:
             raise ValueError(f"agents must list counts >= 1, got {self.agents}")
-        self.seeds = [int(s) for s in _as_list(self.seeds)]
+        self.seeds = require_ints("seeds", _as_list(self.seeds))
         if not self.seeds:
             raise ValueError("seeds must list at least one seed")
         self.network = list(dict.fromkeys(_as_bool("network", v) for v in _as_list(self.network)))

@@ -7,7 +7,7 @@ rebuilt, cached, in each worker process), so it can go into a job spec for a spa
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -85,6 +85,7 @@ def _map_for(scen_path: Path, scen: Scenario, explicit: str | None) -> Path:
             explicit_path = explicit_path / scen.map_name
         if not explicit_path.is_file():
             raise FileNotFoundError(f"map {explicit_path} (for {scen_path.name}) does not exist")
+        scen.check_map_file(explicit_path)
         return explicit_path
     found = find_map_for(scen_path, scen)
     if found is None:
@@ -107,13 +108,8 @@ def scenario_instances(
     Scenarios with fewer than N agents are skipped for that N. ``map_path`` (a file or folder)
     overrides the map lookup next to each scenario.
     """
-    per_map: dict[str, int] = {}
     loaded = []
-    for scen_path in find_scenarios(entries):
-        scen = load_scenario(scen_path)
-        if limit_per_map is not None and per_map.get(scen.map_name, 0) >= limit_per_map:
-            continue
-        per_map[scen.map_name] = per_map.get(scen.map_name, 0) + 1
+    for scen_path, scen in _selected(entries, limit_per_map):
         grid_path = _map_for(scen_path, scen, map_path)
         grid = cached_map(str(grid_path))
         scen.check_against(grid)
@@ -135,6 +131,39 @@ def scenario_instances(
                 )
             )
     return out
+
+
+def _selected(entries: Iterable[str | Path], limit_per_map: int | None
+              ) -> Iterator[tuple[Path, Scenario]]:
+    """The scenario files in order, at most ``limit_per_map`` per map."""
+    per_map: dict[str, int] = {}
+    for scen_path in find_scenarios(entries):
+        scen = load_scenario(scen_path)
+        if limit_per_map is not None and per_map.get(scen.map_name, 0) >= limit_per_map:
+            continue
+        per_map[scen.map_name] = per_map.get(scen.map_name, 0) + 1
+        yield scen_path, scen
+
+
+def scenario_sizes(entries: Iterable[str | Path], *, limit_per_map: int | None = None
+                   ) -> dict[str, int]:
+    """Agents per scenario file (by file name) of the files ``scenario_instances`` reads."""
+    return {path.name: scen.num_agents for path, scen in _selected(entries, limit_per_map)}
+
+
+def unserved_counts(agents: Iterable[int], instances: Iterable[Instance]) -> list[int]:
+    """The requested agent counts that no instance has (every scenario is smaller)."""
+    served = {inst.num_agents for inst in instances}
+    return [n for n in dict.fromkeys(agents) if n not in served]
+
+
+def describe_sizes(sizes: dict[str, int], shown: int = 10) -> str:
+    """``a.scen: 3 agents, b.scen: 5 agents and 12 more (largest 40)``."""
+    items = [f"{name}: {n} agents" for name, n in sizes.items()]
+    text = ", ".join(items[:shown])
+    if len(items) > shown:
+        text += f" and {len(items) - shown} more (largest {max(sizes.values())})"
+    return text or "none"
 
 
 def generated_instances(
@@ -164,7 +193,10 @@ def blocked_of(instance: Instance) -> np.ndarray:
 __all__ = [
     "Instance",
     "blocked_of",
+    "describe_sizes",
     "find_scenarios",
     "generated_instances",
     "scenario_instances",
+    "scenario_sizes",
+    "unserved_counts",
 ]

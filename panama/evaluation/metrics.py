@@ -62,6 +62,9 @@ def make_row(
     """Check ``paths`` (T+1, N, 2) and turn it into a row; ``identity`` has the naming columns
     (map, scenario, agents, policy, network, seed, instance)."""
     verdict = check(grid, starts, goals, paths)
+    # a policy that crashed or refused produced no solution to call valid (its paths are the
+    # starts, which break no rule): docs/evaluation.md promises valid=False for such rows
+    ran = not error
     steps = int(paths.shape[0]) - 1 if paths.ndim == 3 else 0
     fits = steps <= max_steps
     solved = verdict.valid and verdict.reached and fits and not error
@@ -76,7 +79,7 @@ def make_row(
         error = f"invalid: {verdict.first_error}"
     return ResultRow(
         solved=solved,
-        valid=verdict.valid,
+        valid=verdict.valid and ran,
         reached=verdict.reached,
         makespan=makespan,
         sum_of_costs=soc,
@@ -95,4 +98,10 @@ def make_row(
     )
 
 
-__all__ = ["LOWER_BOUND_POLICIES", "Verdict", "check", "make_row"]
+def errored(row: ResultRow) -> bool:
+    """Whether ``row`` records a run that ended with an error (no solution, nothing broken)
+    rather than a solution that broke a rule (``violations`` > 0) or a too long plan."""
+    return not row.valid and row.violations == 0
+
+
+__all__ = ["LOWER_BOUND_POLICIES", "Verdict", "check", "errored", "make_row"]

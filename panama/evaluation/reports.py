@@ -132,8 +132,11 @@ def _fmt(x: float, digits: int = 1) -> str:
 
 
 def summary_markdown(
-    summary: Sequence[SummaryRow], *, verdict: str = "", title: str = "Evaluation summary"
+    summary: Sequence[SummaryRow], *, verdict: str = "", title: str = "Evaluation summary",
+    notes: Sequence[str] = (),
 ) -> str:
+    """The summary table, its legend, the validation ``verdict`` and ``notes`` (e.g. the agent
+    counts no scenario could serve), each note on a line of its own."""
     head = (
         "| map | N | policy | net | runs | success | valid | ISR | makespan | SoC | "
         "SoC/LB | wall s | first s | ms/step | SINR dB | blackout |"
@@ -160,16 +163,19 @@ def summary_markdown(
     ]
     if verdict:
         lines += ["", f"**{verdict}**"]
+    for note in notes:
+        lines += ["", f"**{note}**"]
     return "\n".join(lines) + "\n"
 
 
-def write_outputs(run: EvalRun, cfg: EvalConfig, out_dir: Path, *, verdict: str) -> dict[str, Path]:
+def write_outputs(run: EvalRun, cfg: EvalConfig, out_dir: Path, *, verdict: str,
+                  notes: Sequence[str] = ()) -> dict[str, Path]:
     """CSV, summary, paths, plots and animations under ``out_dir``; returns {name: path}."""
     out_dir.mkdir(parents=True, exist_ok=True)
     files = {"csv": write_csv(run.rows, out_dir / "results.csv")}
     summary = summarize(run.rows)
     files["summary"] = out_dir / "summary.md"
-    files["summary"].write_text(summary_markdown(summary, verdict=verdict))
+    files["summary"].write_text(summary_markdown(summary, verdict=verdict, notes=notes))
     if cfg.save_paths:
         files["paths"] = save_paths(out_dir / "paths.npz", run.solutions)
     if cfg.plots:

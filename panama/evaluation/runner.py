@@ -15,7 +15,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from panama.evaluation.config import EvalConfig
-from panama.evaluation.instances import Instance, generated_instances, scenario_instances
+from panama.evaluation.instances import (
+    Instance,
+    describe_sizes,
+    generated_instances,
+    scenario_instances,
+    scenario_sizes,
+    unserved_counts,
+)
 from panama.evaluation.jobs import (
     Job,
     JobResult,
@@ -26,7 +33,7 @@ from panama.evaluation.jobs import (
     run_job,
 )
 from panama.evaluation.journal import Finished, Journal
-from panama.evaluation.metrics import LOWER_BOUND_POLICIES
+from panama.evaluation.metrics import LOWER_BOUND_POLICIES, errored
 from panama.evaluation.policies import resolve_policies
 from panama.evaluation.pool import run_in_pool
 from panama.evaluation.ray_pool import run_on_ray
@@ -34,8 +41,13 @@ from panama.evaluation.reports import write_outputs
 from panama.evaluation.types import EvalRun, PolicySpec, ResultRow
 from panama.mapf.types import SavedSolution
 from panama.utils.ray_runtime import ray_runtime_if
+from panama.utils.validate import require_device
 
 log = logging.getLogger(__name__)
+
+
+class EvaluationFailed(RuntimeError):
+    """Every run of an evaluation ended with an error: its results hold no solution at all."""
 
 
 def build_instances(cfg: EvalConfig) -> list[Instance]:
@@ -44,6 +56,8 @@ def build_instances(cfg: EvalConfig) -> list[Instance]:
         found = scenario_instances(
             cfg.scenarios, cfg.agents, map_path=cfg.map, limit_per_map=cfg.scenario_limit
         )
+        if not found:
+            raise ValueError(f"no instances: {_unserved(cfg, cfg.agents)}")
     else:
         fam = cfg.family or ""
         found = generated_instances(
@@ -56,6 +70,20 @@ def build_instances(cfg: EvalConfig) -> list[Instance]:
     if not found:
         raise ValueError(f"no instances: no scenario has {min(cfg.agents)} or more agents")
     return found
+
+
+def _unserved(cfg: EvalConfig, counts: Sequence[int]) -> str:
+    sizes = scenario_sizes(cfg.scenarios, limit_per_map=cfg.scenario_limit)
+    return (f"no scenario has {' or '.join(map(str, counts))} agents (agents={cfg.agents}; "
+            f"scenarios: {describe_sizes(sizes)})")
+
+
+def skipped_note(cfg: EvalConfig, instances: Sequence[Instance]) -> str:
+    """The line that lists requested agent counts no scenario can serve ('' when none)."""
+    missing = unserved_counts(cfg.agents, instances) if cfg.scenarios else []
+    if not missing:
+        return ""
+    return f"skipped agents={missing}: {_unserved(cfg, missing)}"
 
 
 def run_jobs(
@@ -116,7 +144,8 @@ def run_jobs(
 
 def report_invalid(rows: Sequence[ResultRow]) -> str:
     """Log every invalid solution loudly; returns the one-line verdict for the summary."""
-    invalid = [r for r in rows if not r.valid]
+    failed = [r for r in rows if errored(r)]
+    invalid = [r for r in rows if not r.valid and not errored(r)]
     loud = [r for r in invalid if r.policy not in LOWER_BOUND_POLICIES]
     for r in loud:
         log.warning(
@@ -129,13 +158,27 @@ def report_invalid(rows: Sequence[ResultRow]) -> str:
         )
     bounds = len(invalid) - len(loud)
     line = (
-        f"validation: {len(rows) - len(invalid)}/{len(rows)} solutions valid; "
+        f"validation: {len(rows) - len(invalid) - len(failed)}/{len(rows)} solutions valid; "
         f"{len(loud)} invalid solution(s) counted as failures"
     )
     if bounds:
         line += f"; {bounds} conflicting lower-bound plan(s) ({', '.join(LOWER_BOUND_POLICIES)})"
-    (log.warning if loud else log.info)(line)
+    if failed:
+        line += f"; {len(failed)} run(s) ended with an error (see the error column)"
+    (log.warning if loud or failed else log.info)(line)
     return line
+
+
+def check_not_all_failed(rows: Sequence[ResultRow], out_dir: Path) -> None:
+    """Raise :class:`EvaluationFailed` when every row records an error (a bad device, a
+    policy that cannot run here): such a run has no result, and must not exit 0."""
+    if rows and all(errored(r) for r in rows):
+        first = rows[0]
+        raise EvaluationFailed(
+            f"all {len(rows)} run(s) ended with an error, e.g. policy={first.policy} "
+            f"instance={first.instance} seed={first.seed}: {first.error} (results.csv and "
+            f"summary.md in {out_dir})"
+        )
 
 
 def collect(results: Sequence[JobResult]) -> tuple[list[ResultRow], list[SavedSolution]]:
@@ -183,7 +226,11 @@ def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
     when ``out_dir`` is another dir) and only the others run.
     """
     out_dir = Path(out_dir)
+    require_device("device", cfg.device)
     instances = build_instances(cfg)
+    skipped = skipped_note(cfg, instances)
+    if skipped:
+        log.warning(skipped)
     policies = resolve_policies(cfg.policies)
     check_policies(policies, cfg.device)
     jobs = make_jobs(cfg, instances, policies)
@@ -221,11 +268,14 @@ def run_evaluation(cfg: EvalConfig, out_dir: str | Path) -> EvalRun:
                        executor=cfg.executor)
     rows, sols = collect(sorted(done + ran, key=lambda r: r.index))
     run = EvalRun(rows, sols)
-    run.files = write_outputs(run, cfg, out_dir, verdict=report_invalid(rows))
+    run.files = write_outputs(run, cfg, out_dir, verdict=report_invalid(rows),
+                              notes=[skipped] if skipped else [])
+    check_not_all_failed(rows, out_dir)
     return run
 
 
 __all__ = [
+    "EvaluationFailed",
     "Job",
     "JobResult",
     "build_instances",
@@ -239,4 +289,5 @@ __all__ = [
     "run_evaluation",
     "run_job",
     "run_jobs",
+    "skipped_note",
 ]

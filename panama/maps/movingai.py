@@ -190,6 +190,20 @@ class Scenario:
                     f"agent {i} (line {self.line_of(i)}): agents need distinct {kind}s",
                 )
 
+    def check_map_file(self, map_path: str | Path, setting: str = "map") -> None:
+        """Raise MapFormatError (file:line of the first agent) unless ``map_path`` is the map
+        the scenario's map column names: another map of the same size runs, wrongly, as long
+        as the starts and goals happen to be free cells of it."""
+        name = Path(map_path).name
+        if name != self.map_name:
+            raise MapFormatError(
+                self.source,
+                self.line_of(0) if len(self.starts) else None,
+                f"the scenario is for map {self.map_name!r}, but {setting}={map_path} is "
+                f"{name!r}: give the map it names ({setting}=<path to {self.map_name}> or a "
+                f"folder holding it), or fix the scenario's map column",
+            )
+
     def check_against(self, grid: GridMap) -> None:
         """Raise MapFormatError unless every start and goal is a free cell of ``grid``."""
         if (grid.height, grid.width) != (self.height, self.width):

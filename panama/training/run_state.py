@@ -14,6 +14,7 @@ import torch
 from tensordict import TensorDictBase
 
 from panama import keys
+from panama.utils.validate import require_device
 
 log = logging.getLogger("panama.training")
 
@@ -45,10 +46,11 @@ class TrainState:
 
 
 def resolve_device(name: str) -> torch.device:
-    """``auto`` -> cuda if available, else cpu; anything else as torch spells it."""
+    """``auto`` -> cuda if available, else cpu; anything else as torch spells it (checked:
+    a ValueError naming the ``device`` setting for a bogus name or a missing GPU)."""
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
+    return require_device("device", name)
 
 
 class EpisodeStats:

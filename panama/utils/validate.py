@@ -81,11 +81,61 @@ def require_batch_size(where: str, value: Any) -> tuple[int, ...]:
     return tuple(int(n) for n in sizes)
 
 
+DEVICE_TYPES = ("cpu", "cuda", "mps")
+
+
+def require_device(where: str, value: Any, *, allow_auto: bool = False) -> Any:
+    """``value`` as a ``torch.device`` this machine has (``"auto"`` passes through when
+    ``allow_auto``); torch's own errors name neither the setting nor what would work."""
+    import torch  # here: the configs that call this import no torch themselves
+
+    if allow_auto and value == "auto":
+        return value
+    expected = "cpu, cuda, cuda:<index> or mps" + (" (or auto)" if allow_auto else "")
+    try:
+        device = torch.device(value)
+    except (RuntimeError, TypeError, ValueError):
+        raise ValueError(f"{where} must be a torch device: {expected}; got {value!r}") from None
+    if device.type not in DEVICE_TYPES:
+        raise ValueError(f"{where} must be a torch device: {expected}; got {value!r}")
+    if device.type == "cuda":
+        count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+        if count == 0:
+            raise ValueError(f"{where}={value!r}: no CUDA GPU is available on this machine "
+                             f"(torch.cuda.is_available() is False); use {where}=cpu")
+        if device.index is not None and device.index >= count:
+            raise ValueError(f"{where}={value!r}: this machine has {count} CUDA GPU(s), "
+                             f"cuda:0 to cuda:{count - 1}")
+    if device.type == "mps" and not torch.backends.mps.is_available():
+        raise ValueError(f"{where}={value!r}: MPS is not available on this machine; use "
+                         f"{where}=cpu")
+    return device
+
+
+def require_ints(where: str, value: Any) -> list[int]:
+    """``value`` (one int or a list) as a list of ints; a YAML string such as ``abc`` or
+    ``1.5`` is refused with the setting's name instead of ``invalid literal for int()``."""
+    items = value if isinstance(value, list | tuple) else [value]
+    out = []
+    for item in items:
+        ok = isinstance(item, numbers.Integral) and not isinstance(item, bool)
+        if isinstance(item, str) and item.strip().lstrip("+-").isdigit():
+            item, ok = int(item), True
+        if not ok:
+            raise ValueError(f"{where} must be an integer or a list of integers, got {item!r} "
+                             f"(in {where}={value!r})")
+        out.append(int(item))
+    return out
+
+
 __all__ = [
+    "DEVICE_TYPES",
     "require_batch_size",
     "require_bool",
+    "require_device",
     "require_in",
     "require_int",
+    "require_ints",
     "require_number",
     "require_range",
 ]
