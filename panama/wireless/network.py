@@ -70,10 +70,35 @@ class WirelessNetwork:
 
         SINR/rate/blackout are the twin's true values (not the exposed map): D-Net reports them
         for rewards and metrics; rate is 0 already below −6.934 dB, blackout only below κ.
+
+        Raises:
+            ValueError: ``pos`` is not (..., 2) integer (row, col) pairs, or one lies off the
+                map (a negative row would otherwise wrap around to the other edge).
         """
+        pos = self.check_positions(pos)
         sinr, rate, black = self._tensors(pos.device)
         flat = pos[..., 0] * self._shape[1] + pos[..., 1]
         return LinkReport(sinr[flat], rate[flat], black[flat])
+
+    def check_positions(self, pos: object) -> torch.Tensor:
+        """``pos`` as an int64 (..., 2) tensor of on-map (row, col) cells, else a ValueError
+        naming the first bad position and the map size (measure is called once per pool map,
+        not per step, so the check costs nothing that matters)."""
+        t = pos if isinstance(pos, torch.Tensor) else torch.as_tensor(np.asarray(pos))
+        h, w = self._shape
+        if t.dim() == 0 or t.shape[-1] != 2:
+            raise ValueError(f"measure: positions must be (..., 2) (row, col) pairs, got shape "
+                             f"{tuple(t.shape)}")
+        if t.is_floating_point() or t.is_complex() or t.dtype == torch.bool:
+            raise ValueError(f"measure: positions must be integers (row, col), got {t.dtype}")
+        t = t.to(torch.int64)
+        off = (t[..., 0] < 0) | (t[..., 0] >= h) | (t[..., 1] < 0) | (t[..., 1] >= w)
+        if bool(off.any()):
+            first = t.reshape(-1, 2)[off.reshape(-1)][0].tolist()
+            raise ValueError(f"measure: position (row, col) = {tuple(first)} is off the {h}x{w} "
+                             f"map (rows 0..{h - 1}, cols 0..{w - 1}); {int(off.sum())} of "
+                             f"{off.numel()} positions are off it")
+        return t
 
     def report_paths(
         self, paths: np.ndarray | torch.Tensor, valid: np.ndarray | torch.Tensor | None = None
@@ -90,9 +115,9 @@ class WirelessNetwork:
             mean_rate_bps, blackout_steps (int64).
         """
         p = paths.detach().cpu().numpy() if isinstance(paths, torch.Tensor) else np.asarray(paths)
-        p = p.astype(np.int64)
         if p.ndim != 3 or p.shape[-1] != 2:
             raise ValueError(f"paths must have shape (T, N, 2), got {p.shape}")
+        p = self.check_positions(p.astype(np.int64)).numpy()
         flat = p[..., 0] * self._shape[1] + p[..., 1]  # (T, N)
         sinr = self._flat["sinr_db"][flat]
         rate = self._flat["rate_bps"][flat]

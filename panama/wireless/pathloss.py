@@ -223,7 +223,14 @@ def _plos_inh(d2d: np.ndarray, h_bs: float, h_ut: float, **_: float) -> np.ndarr
 
 @dataclass(frozen=True)
 class PathLossScenario:
-    """One path-loss scenario: its model, LoS probability and stated validity."""
+    """One path-loss scenario: its model, LoS probability and stated validity.
+
+    The validity ranges are what D-Net warns outside of (``twin.warn_validity``): hBS, hUT and
+    the carrier frequency. TR 36.873 and ITU-R M.2135 state 2-6 GHz, TR 38.901 0.5-100 GHz; the
+    outdoor models state hUT 1.5-22.5 m (ground to eighth floor). The indoor models state no UE
+    range: InF uses its BS range (antennas below the clutter top) and InH 1-3 m (below the
+    ceiling-mounted BS).
+    """
 
     pathloss: Callable[..., np.ndarray]
     los_probability: Callable[..., np.ndarray]
@@ -231,30 +238,39 @@ class PathLossScenario:
     h_bs_range_m: tuple[float, float]  # stated validity of hBS
     los_dcorr_m: float  # correlation distance of the spatially consistent LoS field (§6.1)
     defaults: tuple[tuple[str, float], ...] = ()  # extra model parameters (InF clutter)
+    h_ut_range_m: tuple[float, float] = (1.5, 22.5)  # validity of hUT
+    fc_range_hz: tuple[float, float] = (0.5e9, 100e9)  # validity of the carrier frequency
 
 
 _SPARSE = (("d_clutter_m", 10.0), ("clutter_density", 0.2), ("clutter_height_m", 2.0))
 _DENSE = (("d_clutter_m", 2.0), ("clutter_density", 0.6), ("clutter_height_m", 6.0))
 
+_GHZ_2_6 = (2.0e9, 6.0e9)
+_INF_UT = (1.0, 10.0)
+
 SCENARIOS: dict[str, PathLossScenario] = {
-    "36873_umi": PathLossScenario(_pl_36873_umi, _plos_umi, 10.0, (10.0, 10.0), 50.0),
-    "36873_uma": PathLossScenario(_pl_36873_uma, _plos_uma, None, (10.0, 150.0), 50.0),
+    "36873_umi": PathLossScenario(_pl_36873_umi, _plos_umi, 10.0, (10.0, 10.0), 50.0,
+                                  fc_range_hz=_GHZ_2_6),
+    "36873_uma": PathLossScenario(_pl_36873_uma, _plos_uma, None, (10.0, 150.0), 50.0,
+                                  fc_range_hz=_GHZ_2_6),
     "38901_umi": PathLossScenario(_pl_38901_umi, _plos_umi, 10.0, (10.0, 10.0), 50.0),
     "38901_uma": PathLossScenario(_pl_38901_uma, _plos_uma, 25.0, (25.0, 25.0), 50.0),
     "38901_inf_sl": PathLossScenario(
-        _make_inf("sl"), _make_plos_inf(False), None, (1.0, 10.0), 5.0, _SPARSE
+        _make_inf("sl"), _make_plos_inf(False), None, (1.0, 10.0), 5.0, _SPARSE, _INF_UT
     ),
     "38901_inf_dl": PathLossScenario(
-        _make_inf("dl"), _make_plos_inf(False), None, (1.0, 10.0), 1.0, _DENSE
+        _make_inf("dl"), _make_plos_inf(False), None, (1.0, 10.0), 1.0, _DENSE, _INF_UT
     ),
     "38901_inf_sh": PathLossScenario(
-        _make_inf("sh"), _make_plos_inf(True), None, (1.0, 10.0), 5.0, _SPARSE
+        _make_inf("sh"), _make_plos_inf(True), None, (1.0, 10.0), 5.0, _SPARSE, _INF_UT
     ),
     "38901_inf_dh": PathLossScenario(
-        _make_inf("dh"), _make_plos_inf(True), None, (1.0, 10.0), 1.0, _DENSE
+        _make_inf("dh"), _make_plos_inf(True), None, (1.0, 10.0), 1.0, _DENSE, _INF_UT
     ),
-    "38901_inh": PathLossScenario(_pl_38901_inh, _plos_inh, 3.0, (3.0, 3.0), 10.0),
-    "m2135_sma": PathLossScenario(_pl_m2135_sma, _plos_sma, 35.0, (35.0, 35.0), 50.0),
+    "38901_inh": PathLossScenario(_pl_38901_inh, _plos_inh, 3.0, (3.0, 3.0), 10.0,
+                                  h_ut_range_m=(1.0, 3.0)),
+    "m2135_sma": PathLossScenario(_pl_m2135_sma, _plos_sma, 35.0, (35.0, 35.0), 50.0,
+                                  h_ut_range_m=(1.0, 10.0), fc_range_hz=_GHZ_2_6),
 }
 
 

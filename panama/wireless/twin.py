@@ -7,8 +7,10 @@ link budget (path loss + antenna + SINR), link (CQI, rate, normalisation, blacko
 from __future__ import annotations
 
 import math
+import numbers
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import replace
 from functools import partial
 
@@ -61,23 +63,35 @@ class ValidityWarning(UserWarning):
 _DEFAULT_H_BS_M = WirelessConfig.__dataclass_fields__["h_bs_m"].default
 
 
+def _validity(cfg: WirelessConfig) -> list[tuple[str, float, tuple[float, float], str]]:
+    """(label, value, stated range, unit) of every parameter the scenario states a range for."""
+    model = SCENARIOS[cfg.pathloss.scenario]
+    return [("hBS", cfg.h_bs_m, model.h_bs_range_m, "m"),
+            ("hUT (h_ut_m)", cfg.h_ut_m, model.h_ut_range_m, "m"),
+            ("fc (fc_hz)", cfg.fc_hz / 1e9, (model.fc_range_hz[0] / 1e9,
+                                             model.fc_range_hz[1] / 1e9), "GHz")]
+
+
 def warn_validity(cfg: WirelessConfig) -> None:
-    """Warn once per process and (scenario, hBS) when the BS height is outside the scenario's
-    validity: every twin built after the first stays quiet."""
+    """Warn once per process and (scenario, parameter, value) when the BS height, the UE height
+    or the carrier frequency is outside the scenario's stated validity: every twin built
+    after the first stays quiet."""
     name = cfg.pathloss.scenario
-    lo, hi = SCENARIOS[name].h_bs_range_m
-    key = (name, cfg.h_bs_m)
-    if (cfg.h_bs_m < lo or cfg.h_bs_m > hi) and key not in _WARNED:
+    for label, value, (lo, hi), unit in _validity(cfg):
+        key = (name, label, value)
+        if lo <= value <= hi or key in _WARNED:
+            continue
         _WARNED.add(key)
-        why = (f"{cfg.h_bs_m:g} m is the default, the PANAMA design's macro mast, kept for "
-               f"fidelity to the design" if cfg.h_bs_m == _DEFAULT_H_BS_M else
-               "the configured height is kept, not clamped")
+        default = label == "hBS" and value == _DEFAULT_H_BS_M
+        why = (f"{value:g} m is the default, the PANAMA design's macro mast, kept for "
+               f"fidelity to the design" if default else
+               "the configured value is kept, not clamped")
         warnings.warn(
-            f"path-loss scenario {name!r} is stated for hBS in [{lo:g}, {hi:g}] m; hBS = "
-            f"{cfg.h_bs_m:g} m is outside its validity, so its path loss is extrapolated ({why}; "
-            f"docs/wireless.md). Warned once per process; silence it with "
-            f"warnings.filterwarnings('ignore', category=panama.wireless.ValidityWarning) or "
-            f"python -W 'ignore:path-loss scenario'",
+            f"path-loss scenario {name!r} is stated for {label} in [{lo:g}, {hi:g}] {unit}; "
+            f"{label.split()[0]} = {value:g} {unit} is outside its validity, so its path loss "
+            f"is extrapolated ({why}; docs/wireless.md). Warned once per process; silence it "
+            f"with warnings.filterwarnings('ignore', category=panama.wireless.ValidityWarning) "
+            f"or python -W 'ignore:path-loss scenario'",
             ValidityWarning,
             stacklevel=3,
         )
@@ -103,7 +117,7 @@ class NetworkTwin:
     """
 
     def __init__(self, grid: object, cfg: WirelessConfig | None = None, seed: int = 0) -> None:
-        cfg = cfg if cfg is not None else WirelessConfig()
+        cfg, seed = check_args(cfg, seed, "NetworkTwin")
         blocked, name, _ = _as_blocked(grid)
         self.cfg = cfg
         self.seed = int(seed)
@@ -260,9 +274,28 @@ def _ro(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def check_args(cfg: object, seed: object, where: str) -> tuple[WirelessConfig, int]:
+    """``cfg`` as a WirelessConfig (None: the defaults; a dict: its fields, as YAML gives
+    them) and ``seed`` as an int >= 0 (numpy's seed sequences take no negative seed), else a
+    ValueError naming ``where``'s argument."""
+    if cfg is None:
+        cfg = WirelessConfig()
+    elif isinstance(cfg, Mapping):
+        try:
+            cfg = WirelessConfig(**cfg)
+        except TypeError as exc:
+            raise ValueError(f"{where}: cfg has a key WirelessConfig does not know ({exc})") from None
+    elif not isinstance(cfg, WirelessConfig):
+        raise ValueError(f"{where}: cfg must be a WirelessConfig, a dict of its fields or None, "
+                         f"got {type(cfg).__name__}")
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or int(seed) < 0:
+        raise ValueError(f"{where}: seed must be an int >= 0, got {seed!r}")
+    return cfg, int(seed)
+
+
 def get_twin(grid: object, cfg: WirelessConfig | None = None, seed: int = 0) -> NetworkTwin:
     """NetworkTwin cached per (map content hash, config incl. resolved deployment, seed)."""
-    cfg = cfg if cfg is not None else WirelessConfig()
+    cfg, seed = check_args(cfg, seed, "build_network")
     blocked, name, chash = _as_blocked(grid)
     if cfg.deployment is None:
         cfg = replace(cfg, deployment=default_deployment(blocked, name))
