@@ -17,7 +17,7 @@
 3. Loop: the full Trainer (async collector, 2 workers, stage 0, no demonstrations) for a fixed
    budget, previous and new configuration and learner threads 1 vs 2; share of wall time per
    named timing block (collect = waiting for a batch).
-Prints markdown tables (docs/training.md quotes them).
+Prints markdown tables (docs/experiments/2026-12-15-learner-throughput.md records a run).
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 # Top-level training config. Defaults live in typed dataclasses (panama.training.config.TrainConfig,
 # registered as "train_schema" by panama/train.py); this file only selects group options and
-# overrides values. Presets: experiment=smoke | learning_curve | network | paper.
+# overrides values. Presets (conf/experiment, docs/training.md): experiment=smoke | paper |
+# learning_curve | network | network_paper | network_finetune | scale.
 defaults:
   - train_schema
   - env: default

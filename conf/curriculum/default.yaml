@@ -1,4 +1,4 @@
-# The six stages of docs/training.md; graduate when greedy success >= threshold (Gamma_c).
+# The design's six stages, easiest first; graduate when greedy success >= threshold (Gamma_c).
 stages:
   - {name: Random-32x32-2, map: random-32-32-10, num_agents: 2, max_steps: 200}
   - {name: Random-32x32-4, map: random-32-32-10, num_agents: 4, max_steps: 200}

@@ -1,9 +1,10 @@
 # @package _global_
-# PANAMA with network awareness: D-Net on for every stage (the shipped panama_net).
-# One deviation from the design's reward, measured in docs/training.md: agents resting on their
-# goal do not pay the network term. With it paid everywhere (experiment=network_paper) stage 1
-# rose to 0.85 greedy success and then fell to 0.33-0.51 while mean SINR rose from 7.6 to 9.4 dB:
-# once the goal bonus is paid, an agent whose goal lies in a weak cell gains by leaving it.
+# PANAMA with network awareness: D-Net on for every stage (SINR channel, network reward,
+# lacam_net demonstrations). One deviation from the design's reward: agents resting on their
+# goal do not pay the network term. Paid everywhere (experiment=network_paper), it makes agents
+# leave their goals: once the goal bonus is paid, an agent whose goal lies in a weak cell gains
+# by hovering beside it, episodes stop ending and greedy success falls while SINR rises
+# (docs/experiments/2026-12-15-network-paper.md).
 defaults:
   - override /env: network
 

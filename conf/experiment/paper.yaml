@@ -1,8 +1,8 @@
 # @package _global_
 # The design's exact configuration: its rewards (the env defaults), TD(0), no demonstrations,
 # batch 64 in fp32 at lr 1e-4, epsilon 1.0 -> 0.1 over 5M agent-steps, one sampled transition per
-# collected one, training episodes with planted head-on pairs only. docs/training.md reports what
-# it reaches on this machine next to the defaults.
+# collected one, training episodes with planted head-on pairs only, to compare with the defaults
+# (docs/training.md, "The defaults and the design").
 defaults:
   - override /demos: disabled
 

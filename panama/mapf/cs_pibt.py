@@ -38,10 +38,9 @@ import numpy as np
 if TYPE_CHECKING:  # compiled, loaded on first use (importing this module loads no kernel)
     from panama.mapf.cs_pibt_kernels import cs_pibt_batch, cs_pibt_step
 
-# The shield's stall fallback (panama.models.shield; docs/deployment.md): on
-# warehouse-10-20-10-2-1 (3 MovingAI scenarios, run 2's warehouse graduate) success at
-# N = 32 / 64 rose from 1/3 / 0/3 (published CS-PIBT, 0) to 3/3 / 3/3, with the lowest makespan
-# of 2, 4, 8, 16.
+# The shield's stall fallback (panama.models.shield; docs/deployment.md): 2 solves the 32- and
+# 64-agent warehouse instances the published CS-PIBT (0) fails, with the lowest makespan of
+# 2, 4, 8 and 16 (docs/experiments/2026-12-15-shield-stall-steps.md).
 STALL_STEPS = 2
 # The shield's swap technique (panama.models.shield; docs/deployment.md): off until measured.
 SWAP = False

@@ -28,7 +28,7 @@ from panama.utils.validate import require_int
 def training_env() -> EnvConfig:
     """The design's env with half of the training episodes MovingAI-style (uniform starts and
     goals) next to the planted head-on pairs, so training covers what evaluation uses."""
-    return EnvConfig(uniform_fraction=0.5, seed=0)  # runs are seeded by `seed`; 0 as before
+    return EnvConfig(uniform_fraction=0.5, seed=0)  # runs are seeded by `seed`
 
 
 @dataclass

@@ -22,16 +22,13 @@ ordinary demonstration from its reset.
 The planners live in ``panama.mapf`` (below training); they are imported
 lazily, only when demonstrations are made or a planner name is checked.
 
-Cost (measured once, numba kernels cached, on a 2-core CPU box shared with a training run;
-planners take ~1 ms per instance, the time is env stepping and copying):
-- random-32-32-10, N=2, 256 episodes, ``pibt_swap``: 0.6 s (mean makespan 22, T = 52).
-- warehouse-10-20-10-2-1, N=8, max_steps 1000, 256 episodes, ``pibt_swap``: 5-7 s (mean
-  makespan 134, T = 229); the result holds 3.5 GB (float32 spatial observations at t and t+1,
-  padding included), the process peaked at 5.8 GB.
-- Both with one torch thread. With two threads on that busy box every mid-sized copy stalled
-  and the same calls took 6-8 s and ~80 s: make demos with ``torch.set_num_threads(1)`` there.
-- ``lacam_net`` (the network-on ``auto``) refines until ``time_limit_s``: 0.3-1 s per instance,
-  so minutes for 256 episodes at the default 1 s (0.2 s still solved every instance tried).
+Cost: the PIBT planners take about a millisecond per instance, so the time is env stepping
+and copying: under a second for 256 two-agent episodes on random-32-32-10, several seconds for
+256 eight-agent warehouse episodes, whose float32 result holds about 3.5 GB (observations at t
+and t+1, padding included) before the buffer's compact encoding. Make them with one torch
+thread on a busy few-core machine (mid-sized copies stall with two). ``lacam_net`` (the
+network-on ``auto``) refines until ``time_limit_s``, so 1,024 episodes cost minutes at 1 s.
+Measurements: docs/experiments/2026-12-14-defaults-ablations.md.
 """
 
 from __future__ import annotations
@@ -56,9 +53,9 @@ from panama.utils.validate import require_bool, require_in, require_int, require
 AUTO = "auto"
 # "auto" planners: with the network off, PIBT+swap ordered by the env's own dynamic priorities
 # (pibt_swap_env): who yields in a demonstration is then what the observation shows (the
-# intentions channel marks higher-priority agents). Imitation alone solved 0.77 of the Room-6
-# stage (held-out 0.82) against 0.41 (0.49) with PIBT's elapsed-time priorities, which often
-# make the agent the env ranks higher give way. It leaves ~0.4% of Room-6 instances unsolved
+# intentions channel marks higher-priority agents), where PIBT's elapsed-time priorities often
+# make the agent the env ranks higher give way; imitating it roughly doubles greedy success
+# after pretraining on the room stages. It leaves a few instances in a thousand unsolved
 # (dynamic priorities can livelock). With the network on, LaCAM* with SINR tie-breaks:
 # pibt_net (no swap technique) leaves 1-2% of the warehouse N=8 instances unsolved, the hardest
 # ones, and dropping them would bias the demonstrations towards easy episodes.
@@ -80,8 +77,9 @@ class DemoConfig:
             ``lacam_net`` with it on (the network-aware planner that solves reliably; see
             ``AUTO_PLANNER``).
         episodes: solved expert episodes per stage; 1024 gives ~5x10^4 (stage 0) to ~10^6
-            (warehouse, N=8) agent-steps. With 256, stage 0 plateaued at 0.5-0.8 greedy success
-            once the agent's own data outnumbered the demonstrations 50:1 (docs/training.md).
+            (warehouse, N=8) agent-steps. Fewer are drowned out: at 256 the agent's own data
+            soon outnumbers the demonstrations 50:1 and greedy success stops rising below the
+            graduation level.
         time_limit_s: per-instance limit of anytime planners (LaCAM* refines until then); the
             one-shot PIBT variants finish far sooner.
         seed: seed of the demonstration envs and planners (stage k adds its own offset, so the
@@ -92,8 +90,8 @@ class DemoConfig:
         priority_bonus: eps_d added to demonstration priorities so they keep being replayed
             once their TD error is small (DQfD's demonstration bonus, same order as |delta|).
         pretrain_updates: learning steps on demonstrations alone before epsilon-greedy
-            collection starts, per stage; after 3000 (batch 256) the greedy policy solved 0.87
-            of the stage-0 evaluation by imitation alone.
+            collection starts, per stage; 3000 (batch 256) bring imitation alone close to stage
+            0's graduation level.
         recovery_episodes: after pretraining, this many more expert episodes that start where
             the pretrained greedy policy leaves a stage instance (after a random number of its
             steps, or as soon as it deadlocks): the planner shows the way out of states the
@@ -106,8 +104,8 @@ class DemoConfig:
             than the buffer holds next to the agents' own data.
         rehearsal_episodes: at stage k, this many expert episodes of every earlier stage too
             (its map, N and horizon), protected like the stage's own: the buffer is emptied at
-            each graduation, and without them the warehouse graduate of the six-stage run had
-            forgotten the rooms (docs/training.md). 0 = off.
+            each graduation, so without them a later stage's graduate forgets the earlier
+            stages (the warehouse graduate fails the rooms). 0 = off; ``panama`` used 256.
     """
 
     enabled: bool = True

@@ -50,8 +50,9 @@ _TERMINATED = (K.NEXT, *K.AGENT_TERMINATED)
 class AlgoConfig:
     """Double DQN with n-step targets and epsilon-greedy exploration (``algo`` config group).
 
-    Defaults are the measured working configuration; ``experiment=paper`` restores the
-    design's (TD(0), batch 64, fp32, epsilon over 5M agent-steps).
+    The defaults are the configuration that graduates every curriculum stage on a 2-core CPU;
+    ``experiment=paper`` restores the design's (TD(0), batch 64, fp32, epsilon over 5M
+    agent-steps). The runs behind each value are in docs/experiments.
 
     Attributes:
         gamma: discount of the target (and of PBRS, which must use the same value).
@@ -74,8 +75,9 @@ class AlgoConfig:
         eps_end: epsilon after ``eps_anneal_agent_steps`` (design: 0.1). 0.01: with 8 agents a
             per-agent 0.05 still makes a random move in a third of all env steps, which breaks
             the greedy policy's loops (two agents oscillating, an agent resting on its goal in
-            a doorway) before the learner sees them; measured on a Room-8 policy, greedy
-            success 0.83 rose to 0.92 with 0.01 and 0.95 with 0.05 random actions.
+            a doorway) before the learner sees them: a few percent of random actions make a
+            policy that is stuck in such loops look solved, so with more the learner never
+            pays for them.
         eps_anneal_agent_steps: agent-steps (env steps x agents) of the linear annealing,
             counted over the whole run (it does not restart at graduation).
         advantage_alpha: advantage learning (Bellemare et al., AAAI 2016, "Increasing the
@@ -85,9 +87,8 @@ class AlgoConfig:
             and the default; that paper uses 0.9. Meant for small action gaps (with the
             design's rewards, waiting, stepping aside and pressing on differ by less than the
             network's error, and the greedy policy falls into loops an epsilon of noise
-            breaks). Switched on in the middle of stage 4 it made things worse (greedy success
-            0.73-0.79 over the next 2.2M agent-steps, 0.79-0.85 before): the gap is measured
-            with the current argmax, so it also entrenches the wrong greedy choices.
+            breaks). Off by default because it can make things worse: the gap is taken from the
+            current argmax, so it also entrenches the wrong greedy choices.
     """
 
     gamma: float = 0.99
