@@ -327,6 +327,13 @@ class PanamaEnv(EnvBase):
         if self._state is None:
             self.reset()
         ids = list(range(self._nb)) if env_ids is None else [int(i) for i in env_ids]
+        if not 0 <= map_index < len(self._pool):  # a negative index would reach another map
+            raise ValueError(f"set_state: map_index must be in 0..{len(self._pool) - 1} (the "
+                             f"pool's maps), got {map_index}")
+        if bad := [i for i in ids if not 0 <= i < self._nb]:
+            raise ValueError(f"set_state: env_ids must be in 0..{self._nb - 1}, got {bad}")
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"set_state: env_ids must be distinct, got {ids}")
         r = len(ids)
         st, gl, tb = hand_built(self._pool[map_index], starts, goals, tiebreak, r, self.num_agents)
         rows = torch.as_tensor(ids, dtype=torch.int64, device=self.device)

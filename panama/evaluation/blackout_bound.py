@@ -75,6 +75,7 @@ def blackout_lower_bound(
     goals = np.asarray(goals, dtype=np.int64)
     free = np.ascontiguousarray(free, dtype=bool)
     black = np.ascontiguousarray(blackout, dtype=bool)
+    _check_cells(free, black, starts, goals)  # the kernel indexes the map with them
     d_from_start = bfs_fields(free, starts)  # (N, H, W)
     d_to_goal = bfs_fields(free, goals)
     out = np.empty(len(starts), dtype=np.int64)
@@ -87,6 +88,25 @@ def blackout_lower_bound(
         dg = np.where(d_to_goal[i] < 0, budget + 1, d_to_goal[i])
         out[i] = _fewest(free, black, ds, dg, starts[i], goals[i], budget)
     return out
+
+
+def _check_cells(free: np.ndarray, black: np.ndarray, starts: np.ndarray, goals: np.ndarray
+                 ) -> None:
+    if free.ndim != 2 or black.shape != free.shape:
+        raise ValueError(f"free and blackout must be (H, W) of one shape, got {free.shape} and "
+                         f"{black.shape}")
+    if starts.ndim != 2 or starts.shape[1:] != (2,) or goals.shape != starts.shape:
+        raise ValueError(f"starts and goals must be (N, 2) (row, col), got {starts.shape} and "
+                         f"{goals.shape}")
+    h, w = free.shape
+    for label, cells in (("start", starts), ("goal", goals)):
+        inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
+        ok = inside.copy()
+        ok[inside] = free[cells[inside, 0], cells[inside, 1]]
+        if not ok.all():
+            i = int(np.argmin(ok))
+            raise ValueError(f"agent {i}: {label} {tuple(cells[i].tolist())} is not a free cell "
+                             f"of the {h}x{w} map")
 
 
 __all__ = ["blackout_lower_bound"]

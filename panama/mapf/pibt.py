@@ -183,6 +183,10 @@ def plan_pibt(
         configs, solved = problem.start[None].copy(), False
     else:
         tb = None if tiebreak is None else np.ascontiguousarray(tiebreak, dtype=np.int64)
+        if tb is not None and (tb.shape != (problem.num_agents,) or sorted(tb.tolist()) != list(
+                range(problem.num_agents))):
+            raise ValueError(f"tiebreak must be a permutation of 0..{problem.num_agents - 1} "
+                             f"(one per agent), got shape {tb.shape}")
         configs, solved = run_pibt(
             problem, seed=seed, max_steps=steps, time_limit_s=time_limit_s, swap=swap, tiebreak=tb
         )

@@ -21,6 +21,8 @@ def bfs_fields(free: np.ndarray, goals: np.ndarray) -> np.ndarray:
     """(H, W) bool free, (A, 2) int64 goals -> (A, H, W) int32 4-connected distances."""
     h, w = free.shape
     n = goals.shape[0]
+    if n and goals.shape[1] != 2:  # goals[a, 1] would read past a (A, 1) array
+        raise ValueError("bfs_fields: goals must be (A, 2) (row, col)")
     out = np.full((n, h, w), -1, dtype=np.int32)
     queue = np.empty(h * w, dtype=np.int64)
     for a in range(n):
@@ -53,9 +55,13 @@ def greedy_descent(fields: np.ndarray, pos: np.ndarray, k: int) -> np.ndarray:
     once on the goal (or if the goal is unreachable) the path stays put.
     """
     n, h, w = fields.shape
+    if pos.shape[0] != n or (n and pos.shape[1] != 2):
+        raise ValueError("greedy_descent: pos must be (A, 2), one position per field")
     out = np.empty((n, k, 2), dtype=np.int64)
     for a in range(n):
         r, c = pos[a, 0], pos[a, 1]
+        if r < 0 or r >= h or c < 0 or c >= w:  # read outside the field otherwise
+            raise ValueError("greedy_descent: a position is off the map")
         for t in range(k):
             d = fields[a, r, c]
             if d > 0:

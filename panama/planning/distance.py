@@ -83,6 +83,12 @@ def next_cells(fields: np.ndarray, pos: np.ndarray, k: int) -> np.ndarray:
     pos = np.ascontiguousarray(np.asarray(pos, dtype=np.int64).reshape(-1, 2))
     if len(pos) != len(fields):
         raise ValueError(f"{len(pos)} positions for {len(fields)} fields")
+    h, w = np.shape(fields)[1:]
+    off = (pos[:, 0] < 0) | (pos[:, 0] >= h) | (pos[:, 1] < 0) | (pos[:, 1] >= w)
+    if off.any():
+        i = int(np.argmax(off))
+        raise ValueError(f"next_cells: agent {i} at (row, col) {tuple(pos[i].tolist())} is off "
+                         f"the {h}x{w} map")
     return greedy_descent(np.ascontiguousarray(fields, dtype=np.int32), pos, int(k))
 
 
