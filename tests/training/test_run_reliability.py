@@ -303,3 +303,18 @@ def test_rehearsal_keeps_demonstrations_of_every_earlier_stage(tmp_path: Path):
     assert rehearsed["episodes"] == 4.0 and rehearsed["transitions"] > 0
     # everything so far is protected: the stage's own demonstrations and the rehearsed ones
     assert rehearsed["protected"] == own["protected"] + rehearsed["transitions"]
+
+
+# --------------------------------------------------------------- settings that name themselves
+def test_a_bad_device_names_the_setting_before_the_run_dir_exists(tmp_path: Path):
+    cfg = compose_train(*SMOKE, "device=bogus")
+    with pytest.raises(ValueError) as err:
+        Trainer(cfg, tmp_path / "run")
+    assert str(err.value) == ("device must be a torch device: cpu, cuda, cuda:<index> or mps; "
+                              "got 'bogus'")
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match=r"^device='cuda': no CUDA GPU is available on this "
+                                             r"machine \(torch.cuda.is_available\(\) is False\); "
+                                             r"use device=cpu$"):
+            Trainer(compose_train(*SMOKE, "device=cuda"), tmp_path / "run")
+    assert not (tmp_path / "run").exists()
