@@ -12,6 +12,11 @@ name: panama-scale
 init_from: panama
 curriculum:
   start_stage: 6
+collector:
+  # 8 envs x 16 steps per batch: 8k transitions at 64 agents, 16k at 128 (each about 7 KB of
+  # observation before compaction), instead of the default's 16 x 16
+  envs_per_worker: 8
+  frames_per_batch: 128
 algo:
   eps_init: 0.05  # the starting policy is trained; mostly random moves would only add noise
 demos:
