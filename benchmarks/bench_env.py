@@ -13,6 +13,9 @@ POGEMA runs as a subprocess in its own venv, benchmarks/.venv-pogema, created on
 numpy<=1.26.4, which is why it cannot share panama's venv).
 
 "GB/s" is the observation bytes PanamaEnv writes: (4*V*V + 3 + 2k) float32 per agent-step.
+With --action-check, "check us" is what reading the action costs beyond the reshape it used
+to be (the range check against the action spec: one aminmax over the B*N indices and two
+scalar reads; best of many calls) and "check %" its share of one step at the best rate.
 
     .venv/bin/python benchmarks/bench_env.py                # full table
     .venv/bin/python benchmarks/bench_env.py --agents 64 --no-pogema
@@ -29,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import timeit
 from pathlib import Path
 
 import torch
@@ -38,6 +42,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from panama.env import EnvConfig, PanamaEnv  # noqa: E402
+from panama.env.actions import action_indices  # noqa: E402
 from panama.maps import make_map, save_map  # noqa: E402
 
 POGEMA_VENV = REPO / "benchmarks" / ".venv-pogema"
@@ -106,6 +111,15 @@ class PanamaRun:
         return steps * self.batch * self.agents / (time.perf_counter() - t0)
 
 
+def action_check_s(action: torch.Tensor, batch: int, agents: int) -> float:
+    """Seconds the env's action read spends beyond a plain reshape (best of many calls)."""
+    def best(fn) -> float:
+        return min(timeit.repeat(fn, number=200, repeat=7)) / 200
+
+    checked = best(lambda: action_indices(action, "index", batch, agents, (batch,)))
+    return max(0.0, checked - best(lambda: action.reshape(batch, agents)))
+
+
 def bench_pogema(python: Path, path: Path, agents: int, steps: int, repeats: int) -> float:
     # Without PYTHONPATH: a checkout on it exposes panama's gymnasium entry point, which
     # pogema's older gymnasium would try to load (and panama needs torch, absent there).
@@ -127,6 +141,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--no-pogema", action="store_true")
     parser.add_argument("--raw", action="store_true", help="also time env._step directly")
+    parser.add_argument("--action-check", action="store_true",
+                        help="also time the action range check and its share of a step")
     args = parser.parse_args()
     torch.set_num_threads(1)
     cfg = EnvConfig()
@@ -135,6 +151,7 @@ def main() -> None:
     python = None if args.no_pogema else ensure_pogema_venv()
     header = f"{'map':24s} {'N':>4s} {'B':>4s} {'panama/s':>10s} {'GB/s':>6s}"
     header += f" {'raw/s':>10s}" if args.raw else ""
+    header += f" {'check us':>9s} {'check %':>8s}" if args.action_check else ""
     header += "" if args.no_pogema else f" {'pogema/s':>10s} {'ratio':>6s} {'median':>6s}"
     print(header)
     with tempfile.TemporaryDirectory() as tmp:
@@ -158,6 +175,9 @@ def main() -> None:
                     line = f"{name:24s} {n:4d} {b:4d} {best:10.0f} {best * obs_bytes / 1e9:6.2f}"
                     if raw is not None:
                         line += f" {max(mine_raw):10.0f}"
+                    if args.action_check:
+                        cost = action_check_s(ours.actions[0], b, n)
+                        line += f" {cost * 1e6:9.1f} {100 * cost * best / (b * n):8.2f}"
                     if python is not None:
                         ratio_med = statistics.median(mine) / statistics.median(peer)
                         line += f" {max(peer):10.0f} {best / max(peer):6.1f} {ratio_med:6.1f}"
