@@ -144,11 +144,14 @@ def watch(collector: BaseCollector, timeout_s: float) -> BaseCollector:
 def _set_batch_timeout(timeout_s: float) -> None:
     """TorchRL's collectors read the bound of a batch wait, in polls of ``_TIMEOUT`` seconds,
     from a module global (default: the largest int64, or the MAX_IDLE_COUNT variable)."""
-    from torchrl.collectors import _constants, _multi_async, _multi_sync
-
-    polls = max(1, math.ceil(timeout_s / _constants._TIMEOUT))
+    try:  # private modules: another TorchRL may lay them out otherwise (then its own bound)
+        from torchrl.collectors import _constants, _multi_async, _multi_sync
+    except ImportError:
+        return
+    polls = max(1, math.ceil(timeout_s / getattr(_constants, "_TIMEOUT", 1.0)))
     for module in (_multi_async, _multi_sync):
-        module._MAX_IDLE_COUNT = polls  # type: ignore[attr-defined]
+        if hasattr(module, "_MAX_IDLE_COUNT"):
+            module._MAX_IDLE_COUNT = polls
 
 
 def batches(collector: BaseCollector, timeout_s: float) -> Iterator[TensorDictBase]:
