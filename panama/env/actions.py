@@ -133,7 +133,7 @@ def _is_action(value: Any) -> bool:
         return 0 <= int(value) < NUM_ACTIONS
     if isinstance(value, float | np.floating):
         return bool(np.isfinite(value)) and float(value).is_integer() and (
-            0 <= value < NUM_ACTIONS)
+            0 <= float(value) < NUM_ACTIONS)
     return False
 
 

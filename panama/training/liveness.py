@@ -75,11 +75,11 @@ def describe_exit(exitcode: int | None) -> str:
     return f"exited with code {exitcode}"
 
 
-def _procs(collector: BaseCollector) -> list[Any]:
+def _procs(collector: object) -> list[Any]:
     return list(getattr(collector, "procs", None) or [])
 
 
-def dead_worker(collector: BaseCollector) -> tuple[int, int | None, int | None] | None:
+def dead_worker(collector: BaseCollector | _Procs) -> tuple[int, int | None, int | None] | None:
     """(index, pid, exit code) of the first worker process that has ended, else None.
 
     TorchRL closes the *live* workers when it finds a dead one, never the dead one, so the
@@ -92,7 +92,7 @@ def dead_worker(collector: BaseCollector) -> tuple[int, int | None, int | None] 
     return None
 
 
-def check_alive(collector: BaseCollector, waiting_for: str) -> None:
+def check_alive(collector: BaseCollector | _Procs, waiting_for: str) -> None:
     """Raise :class:`WorkerDied` if any worker process of ``collector`` has ended."""
     dead = dead_worker(collector)
     if dead is not None:
@@ -114,7 +114,7 @@ def _wait_for_ack(scheme: Any, collector_procs: list[Any], timeout_s: float,
                 acks[idx].get(timeout=_POLL_S)
                 break
             except queue.Empty:
-                check_alive(holder, "the acknowledgement of a weight push")  # type: ignore[arg-type]
+                check_alive(holder, "the acknowledgement of a weight push")
                 if time.monotonic() > deadline:
                     raise WorkerHung([idx], limit, "acknowledgement of a weight push") from None
 

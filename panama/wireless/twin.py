@@ -27,7 +27,7 @@ from panama.wireless.shadowing import gaussian_fields, site_fields
 
 # the 32 most recently used twins (a count, not bytes: a twin holds a dozen (H, W) arrays)
 _CACHE: LRUCache[tuple[str, str, int], NetworkTwin] = LRUCache(32, sizeof=one_entry)
-_WARNED: set[tuple[str, float]] = set()
+_WARNED: set[tuple[str, str, float]] = set()  # (scenario, parameter, value) warned about
 
 # Independent random streams of one twin, so changing e.g. the LoS mode keeps the shadowing.
 _STREAM_SHADOW_LOS, _STREAM_SHADOW_NLOS, _STREAM_LOS_FIELD = 1, 2, 3
