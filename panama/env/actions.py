@@ -113,7 +113,13 @@ def index_actions(values: Any, names: Sequence[str], device: torch.device | str 
     one value per agent in ``names`` order); a ValueError naming the agents for a value that
     is not an integer action 0..4. Values no int64 holds (10**20) are refused here, before a
     conversion would overflow or wrap them."""
-    arr = np.asarray(values, dtype=object).reshape(-1)
+    if isinstance(values, torch.Tensor):
+        values = values.detach().cpu().numpy()
+    if isinstance(values, list | tuple):  # one element each, which may be 0-d arrays/tensors
+        arr = np.empty(len(values), dtype=object)
+        arr[:] = [_unwrap(v) for v in values]
+    else:
+        arr = np.asarray(values, dtype=object).reshape(-1)
     if arr.size != len(names):
         raise ValueError(f"expected {len(names)} actions (one per agent: {', '.join(names)}), "
                          f"got {arr.size}")
@@ -123,6 +129,13 @@ def index_actions(values: Any, names: Sequence[str], device: torch.device | str 
         more = f" and {len(bad) - _SHOWN} more" if len(bad) > _SHOWN else ""
         raise ValueError(f"action is outside the action space ({INDEX_SPEC}): {shown}{more}")
     return torch.tensor([int(v) for v in arr.tolist()], dtype=torch.int64, device=device)
+
+
+def _unwrap(value: Any) -> Any:
+    """A 0-d numpy array or tensor (what ``q.argmax()`` returns) as its Python scalar."""
+    if isinstance(value, torch.Tensor | np.ndarray) and value.ndim == 0:
+        return value.item()
+    return value
 
 
 def _is_action(value: Any) -> bool:

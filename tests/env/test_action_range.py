@@ -132,3 +132,18 @@ def test_pettingzoo_adapter_refuses_actions_outside_its_space(value):
                                          r"are agent_0 \.\.\. agent_1"):
         env.step({"agent_9": 1})
     env.step({"agent_0": np.int64(2)})  # a missing agent stays; numpy integers are fine
+
+
+def test_adapters_take_the_scalars_policies_return():
+    from panama.env.gym import PanamaGymEnv
+    from panama.env.pettingzoo import parallel_env
+
+    env = parallel_env(cfg=CFG)
+    env.reset(seed=0)
+    env.step({"agent_0": torch.tensor(3), "agent_1": np.array(4)})  # 0-d tensor and array
+    gym_env = PanamaGymEnv(CFG)
+    gym_env.reset(seed=0)
+    gym_env.step(torch.tensor([1, 2]))
+    gym_env.step((np.int64(0), 2.0))
+    with pytest.raises(ValueError, match=r"agent_1 = tensor\(\[1, 2\]\)$"):
+        env.step({"agent_1": torch.tensor([1, 2])})
