@@ -144,10 +144,24 @@ def test_torchrl_warnings_finds_what_torchrl_prints():
     assert torchrl_warnings("UserWarning: torchrl says hello") == []
 
 
-def test_smoke_run_prints_no_torchrl_deprecation(tmp_path: Path):
-    env = {**os.environ, "WANDB_MODE": "offline", "MPLBACKEND": "Agg"}
-    cmd = [sys.executable, "-W", "default", "-m", "panama.train", "experiment=smoke",
-           "total_agent_steps=256", f"hydra.run.dir={tmp_path / 'run'}"]
-    proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240)
+def _train(tmp_path: Path, *overrides: str) -> str:
+    """``python -W default -m panama.train`` (every DeprecationWarning shown); its output."""
+    env = {**os.environ, "WANDB_MODE": "offline", "MPLBACKEND": "Agg", "HYDRA_FULL_ERROR": "1"}
+    cmd = [sys.executable, "-W", "default", "-m", "panama.train", *overrides]
+    proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-4000:]
-    assert not torchrl_warnings(proc.stdout + proc.stderr), torchrl_warnings(proc.stderr)
+    return proc.stdout + proc.stderr
+
+
+def test_smoke_run_and_its_resume_print_no_torchrl_deprecation(tmp_path: Path):
+    from panama.training.checkpoint import load_checkpoint
+
+    first, second = tmp_path / "a", tmp_path / "b"
+    out = _train(tmp_path, "experiment=smoke", "total_agent_steps=256", f"hydra.run.dir={first}")
+    assert not torchrl_warnings(out), torchrl_warnings(out)
+    out = _train(tmp_path, "experiment=smoke", f"resume={first}", "total_agent_steps=512",
+                 f"hydra.run.dir={second}")
+    assert not torchrl_warnings(out), torchrl_warnings(out)
+    before, after = load_checkpoint(first)["state"], load_checkpoint(second)["state"]
+    assert after["agent_steps"] >= 512 > before["agent_steps"]
+    assert after["updates"] > before["updates"]
