@@ -55,8 +55,8 @@ def job_digest(job: Job) -> str:
     """What makes a job's result (policy, settings, instances), hashed: its name in the
     journal, independent of its position in the job list."""
     settings = asdict(job.settings)
-    if not settings["shield_swap"]:  # added later: journals written before it still match
-        del settings["shield_swap"]
+    if not settings["shield_swap"] or job.policy.kind != "shielded":
+        del settings["shield_swap"]  # added later: older journals match where it changes nothing
     spec = {
         "policy": asdict(job.policy),
         "settings": settings,

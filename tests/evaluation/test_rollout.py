@@ -152,9 +152,10 @@ def test_shield_swap_reaches_the_shield(monkeypatch: pytest.MonkeyPatch):
                             shield_stall_steps=3, shield_swap=swap)
         outs = run_env_policy(spec, [A, B], settings)
         assert not outs[0].error and seen[-1] == (3, swap)
-    jobs = [make_jobs(EvalConfig(shield_swap=swap, progress=False), [A], [spec])[0]
-            for swap in (False, True)]
-    assert job_digest(jobs[0]) != job_digest(jobs[1])  # a resumed run never mixes the two
+    jobs = [make_jobs(EvalConfig(shield_swap=swap, progress=False), [A],
+                      [spec, resolve_policy("pibt")]) for swap in (False, True)]
+    assert job_digest(jobs[0][0]) != job_digest(jobs[1][0])  # a resumed run never mixes the two
+    assert job_digest(jobs[0][1]) == job_digest(jobs[1][1])  # a planner ignores the shield
     assert EvalConfig(shield_swap="true").shield_swap is True
     with pytest.raises(ValueError, match="shield_swap"):
         EvalConfig(shield_swap="maybe")
