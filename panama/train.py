@@ -10,6 +10,7 @@ Examples:
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import hydra
@@ -31,11 +32,16 @@ register_configs()
 @hydra.main(version_base="1.3", config_path="pkg://panama.conf", config_name="config")
 def main(cfg: DictConfig) -> None:
     from panama.training import train
+    from panama.training.liveness import WorkerFailure
 
     config = OmegaConf.to_object(cfg)  # a TrainConfig with nested dataclasses (validated)
     assert isinstance(config, TrainConfig)
     run_dir = Path(HydraConfig.get().runtime.output_dir)
-    train(config, run_dir, resolved_yaml=OmegaConf.to_yaml(cfg, resolve=True))
+    try:
+        train(config, run_dir, resolved_yaml=OmegaConf.to_yaml(cfg, resolve=True))
+    except WorkerFailure as exc:  # the message says what died and how to resume: no traceback
+        logging.getLogger("panama.train").error("%s", exc)
+        raise SystemExit(1) from None
 
 
 if __name__ == "__main__":

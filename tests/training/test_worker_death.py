@@ -204,6 +204,7 @@ def test_sigkill_of_a_worker_ends_the_run_with_a_resumable_checkpoint(tmp_path: 
     finally:
         kill_all(proc, workers)
     assert proc.returncode == 1, out[-3000:]
+    assert "Traceback" not in out, out[-3000:]  # the message says it all
     assert (f"pid {victim}) was killed by signal SIGKILL (exit code -9) while the learner was "
             "waiting for") in out, out[-3000:]
     assert (f"The run saved its checkpoint to {run_dir / 'last.pt'}; continue it with: python "
