@@ -103,11 +103,9 @@ class CSPIBTShield:
         return (self._stall >= self.stall_steps) & (d > 0)
 
     def _distances(self, state: Any) -> np.ndarray:
-        """(B, N, H*W) int32 distance of every cell to each agent's goal (the swap technique
-        walks along corridors); cells that cannot reach it H*W + 1, as PIBT has them."""
-        d = state.paths[..., 0]  # (B, N, H*W), UNREACHABLE on walls and cut-off cells
-        far = self.env.height * self.env.width + 1
-        return torch.where(d < 0, far, d.to(torch.int32)).cpu().numpy()
+        """(B, N, H*W) int16/int32 view of the env's distance tables (the swap technique walks
+        along corridors), not copied: converting them cost more than the joint move itself."""
+        return state.paths[..., 0].cpu().numpy()
 
     def __call__(self, td: Any) -> Any:
         td = self.policy(td)
