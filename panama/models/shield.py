@@ -23,11 +23,12 @@ agent back and forth for ever. An agent whose distance to its goal has not reach
 minimum for ``stall_steps`` steps ranks its moves by that distance (Q-values break ties) until
 it does, which gives it PIBT's progress back while every other agent follows the network.
 
-``swap`` (beyond the paper; False = CS-PIBT as published): PIBT+swap's technique on top of the
-ranking (:mod:`panama.mapf.cs_pibt`): an agent whose first preference is a step towards its goal
-onto an agent that must pass it head-on in a corridor steps away and pulls that agent through,
-when the corridor behind leads to a branching cell. With a ranking by distance (ties as PIBT
-breaks them), the shield's moves are PIBT's (``swap=False``) or PIBT+swap's (``swap=True``).
+``swap`` (beyond the paper, on by default; False = CS-PIBT as published): PIBT+swap's technique
+on top of the ranking (:mod:`panama.mapf.cs_pibt`): an agent whose first preference is a step
+towards its goal onto an agent that must pass it head-on in a corridor steps away and pulls
+that agent through, when the corridor behind leads to a branching cell. With a ranking by
+distance (ties as PIBT breaks them), the shield's moves are PIBT's (``swap=False``) or
+PIBT+swap's (``swap=True``).
 """
 
 from __future__ import annotations
@@ -124,9 +125,9 @@ class CSPIBTShield:
         ranking = torch.argsort(key, dim=-1, descending=True, stable=True)  # (B, N, 5)
         ranked = torch.gather(targets, -1, ranking).cpu().numpy()
         cell = state.cell.cpu().numpy()
-        goal, dist = (state.goal.cpu().numpy(), self._distances(state)) if self.swap else (None, None)
+        goal, table = (state.goal.cpu().numpy(), self._distances(state)) if self.swap else (None, None)
         nxt = cs_pibt_grid(cell, ranked, self._priorities(state), state.free.cpu().numpy(),
-                           self.env.width, goal, dist, self.swap)
+                           self.env.width, goal, table, self.swap)
         delta = nxt - cell  # (B, N): 0, -W, +W, -1, +1
         action = np.zeros_like(delta)
         for d, a in self._delta_to_action.items():
