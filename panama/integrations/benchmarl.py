@@ -1,6 +1,6 @@
 """A BenchMARL task for PanamaEnv (docs/ecosystem.md, "BenchMARL").
 
-BenchMARL is not a dependency: no BenchMARL release works with the TorchRL panama pins
+BenchMARL is not a dependency: no BenchMARL release works with the TorchRL releases panama supports
 (:data:`INCOMPATIBILITY` says exactly why). The task is therefore in two parts:
 
 - :class:`PanamaTaskMethods`: every method BenchMARL's ``TaskClass`` asks for (env factory,
@@ -30,7 +30,7 @@ from panama.env import EnvConfig, make_env
 from panama.env.layouts import layout_transform
 
 INCOMPATIBILITY = (
-    "no BenchMARL release works with torchrl==0.14.1 (panama's pin): BenchMARL 1.5.2, the "
+    "no BenchMARL release works with torchrl>=0.14.1 (panama's range): BenchMARL 1.5.2, the "
     "latest, requires torchrl>=0.10,<0.12, so pip falls back to 1.5.1 (torchrl~=0.10), whose "
     "`import benchmarl` fails on `from torchrl.collectors import SyncDataCollector` (the class "
     "is `Collector` since TorchRL 0.12)"
