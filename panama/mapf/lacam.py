@@ -101,14 +101,7 @@ class _Anytime:
         """The anytime phase until ``deadline``; True if the search exhausted its space."""
         search = self.search
         assert search.goal_node is not None
-        refiner = self.refiner = Refiner(
-            search.p,
-            search.solution(),
-            seed=seed,
-            makespan_objective=search.makespan_obj,
-            max_makespan=max_steps,
-            config=config,
-        )
+        refiner = self._start_refiner(config, seed, max_steps)
         refine_s = config.slice_s * (1 - config.search_share)
         search_s = config.slice_s * config.search_share
         turn, every = 0, 1  # the refiner runs every ``every``-th turn: doubled while it stalls
@@ -133,9 +126,15 @@ class _Anytime:
         self, config: RefineConfig, steps: int, seed: int, max_steps: int | None
     ) -> None:
         """Exactly ``steps`` refiner steps and no search: the same work at any machine speed."""
+        refiner = self._start_refiner(config, seed, max_steps)
+        for _ in range(steps):
+            refiner.step()
+
+    def _start_refiner(self, config: RefineConfig, seed: int, max_steps: int | None) -> Refiner:
+        """A refiner on the search's first solution (kept as ``self.refiner``)."""
         search = self.search
         assert search.goal_node is not None
-        refiner = self.refiner = Refiner(
+        self.refiner = Refiner(
             search.p,
             search.solution(),
             seed=seed,
@@ -143,8 +142,7 @@ class _Anytime:
             max_makespan=max_steps,
             config=config,
         )
-        for _ in range(steps):
-            refiner.step()
+        return self.refiner
 
 
 def warmup() -> None:
