@@ -80,16 +80,19 @@ def _procs(collector: object) -> list[Any]:
 
 
 def dead_worker(collector: BaseCollector | _Procs) -> tuple[int, int | None, int | None] | None:
-    """(index, pid, exit code) of the first worker process that has ended, else None.
+    """(index, pid, exit code) of a worker process that has ended, else None: the first that
+    ended abnormally (a signal or a non-zero code), else the first that ended at all.
 
     TorchRL closes the *live* workers when it finds a dead one, never the dead one, so the
-    dead one can still be asked for its exit code."""
-    for i, proc in enumerate(_procs(collector)):
-        if getattr(proc, "_closed", False):
-            continue
-        if not proc.is_alive():
-            return i, proc.pid, proc.exitcode
-    return None
+    dead one can still be asked for its exit code; a worker it already told to stop may have
+    ended cleanly (code 0) before the check, and is not the one to name."""
+    ended = [
+        (i, proc.pid, proc.exitcode)
+        for i, proc in enumerate(_procs(collector))
+        if not getattr(proc, "_closed", False) and not proc.is_alive()
+    ]
+    abnormal = [e for e in ended if e[2] != 0]
+    return (abnormal or ended or [None])[0]
 
 
 def check_alive(collector: BaseCollector | _Procs, waiting_for: str) -> None:

@@ -219,3 +219,18 @@ def test_sigkill_of_a_worker_ends_the_run_with_a_resumable_checkpoint(tmp_path: 
             *overrides, f"resume={run_dir}", f"total_agent_steps={saved['agent_steps'] + 256}"]))
     state = Trainer(cfg, tmp_path / "resumed").run()
     assert state.agent_steps > saved["agent_steps"]
+
+
+def test_the_worker_named_is_the_one_that_died_not_one_told_to_stop():
+    """Worker 0 already shut down cleanly (TorchRL stops the others once one dies), worker 1
+    was SIGKILLed: the message names worker 1 and its signal, whatever the order."""
+    from types import SimpleNamespace
+
+    def proc(pid: int, alive: bool, code: int | None) -> SimpleNamespace:
+        return SimpleNamespace(pid=pid, exitcode=code, is_alive=lambda: alive)
+
+    fake = SimpleNamespace(procs=[proc(10, False, 0), proc(11, False, -9), proc(12, True, None)])
+    assert liveness.dead_worker(fake) == (1, 11, -9)
+    clean = SimpleNamespace(procs=[proc(10, True, None), proc(11, False, 0)])
+    assert liveness.dead_worker(clean) == (1, 11, 0)
+    assert liveness.dead_worker(SimpleNamespace(procs=[proc(10, True, None)])) is None
