@@ -173,9 +173,13 @@ def _cell(value: object) -> object:
     return "" if isinstance(value, float) and math.isnan(value) else value
 
 
-def write_rows(rows: Sequence[ComparisonRow] | Sequence[PairedRow], file: Path) -> Path:
-    """A CSV of dataclass rows (NaN -> empty cell)."""
-    kind = type(rows[0]) if rows else ComparisonRow
+def write_rows(
+    rows: Sequence[ComparisonRow] | Sequence[PairedRow] | Sequence[Episode],
+    file: Path,
+    kind: type = ComparisonRow,
+) -> Path:
+    """A CSV of dataclass rows (NaN -> empty cell); ``kind`` gives the header of an empty file."""
+    kind = type(rows[0]) if rows else kind
     with open(file, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=[f.name for f in fields(kind)])
         writer.writeheader()

@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -99,22 +98,6 @@ def _resume_dir(cfg: EvalConfig, part: SuiteSlice) -> Path | None:
     return old if (old / "partial").is_dir() else None
 
 
-def write_episodes(episodes: Sequence[Episode], file: Path) -> Path:
-    import csv
-
-    with open(file, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=[f.name for f in dataclasses.fields(Episode)])
-        writer.writeheader()
-        for e in episodes:
-            writer.writerow(
-                {
-                    k: "" if isinstance(v, float) and math.isnan(v) else v
-                    for k, v in dataclasses.asdict(e).items()
-                }
-            )
-    return file
-
-
 def run_benchmark(cfg: EvalConfig, out_dir: str | Path) -> BenchmarkRun:
     """Run ``cfg.policies`` on ``cfg.benchmark``'s slices and write the comparison."""
     from tqdm.auto import tqdm
@@ -149,7 +132,7 @@ def run_benchmark(cfg: EvalConfig, out_dir: str | Path) -> BenchmarkRun:
     ]
     out_dir.mkdir(parents=True, exist_ok=True)
     files = {
-        "episodes": write_episodes(episodes, out_dir / "episodes.csv"),
+        "episodes": write_rows(episodes, out_dir / "episodes.csv", Episode),
         "comparison": write_rows(rows, out_dir / "comparison.csv"),
         "paired": write_rows(pairs, out_dir / "paired.csv"),
     }
