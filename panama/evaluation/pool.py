@@ -17,6 +17,7 @@ import logging
 import multiprocessing as mp
 import os
 import signal
+import time
 from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures.process import BrokenProcessPool
@@ -48,9 +49,14 @@ def make_pool(workers: int, start_method: str = "spawn") -> cf.ProcessPoolExecut
 def _death_reason(pool: cf.ProcessPoolExecutor) -> str:
     """How the pool's workers ended (best effort: the pool's own process table)."""
     procs: dict[int, Any] = dict(getattr(pool, "_processes", None) or {})
-    for proc in procs.values():  # the exit code is known once the process is reaped
-        if proc.exitcode is None:
-            proc.join(timeout=1.0)
+    # The exit code is known once the process is reaped. The pool's manager thread reaps the
+    # same processes concurrently: a wait that loses that race sees no child (ECHILD) and no
+    # code, though the other thread sets it a moment later; so wait on a deadline, not once.
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline and any(p.exitcode is None for p in procs.values()):
+        for proc in procs.values():
+            if proc.exitcode is None:
+                proc.join(timeout=0.05)
     codes = sorted({p.exitcode for p in procs.values() if p.exitcode not in (None, 0)})
     if len(codes) > 1:  # the pool terminates the others itself once one has died
         codes = [c for c in codes if c != -signal.SIGTERM]
