@@ -97,15 +97,33 @@ def greedy_action(policy: TensorDictModuleBase, td: TensorDictBase) -> torch.Ten
 
 
 def policy_starts(
-    env: PanamaEnv, td: TensorDictBase, policy: TensorDictModuleBase, steps: np.ndarray
+    env: PanamaEnv,
+    td: TensorDictBase,
+    policy: TensorDictModuleBase,
+    steps: np.ndarray,
+    shield: bool = False,
 ) -> EpisodeStarts:
     """Play ``policy`` greedily from the reset ``td``; where each row then starts its demo.
 
     Row r takes the configuration after ``steps[r]`` steps, or earlier, as soon as none of its
     agents has moved for ``DEADLOCK_STEPS`` consecutive steps (a deadlock the policy would
     never leave). A row whose agents all stand on their goals by then keeps its reset
-    configuration: an ordinary demonstration rather than an already solved one.
+    configuration: an ordinary demonstration rather than an already solved one. ``shield``:
+    the policy's moves go through the CS-PIBT shield (as ``panama_cs`` runs), so the starts
+    are the states the shielded policy reaches and stalls in.
     """
+    if shield:
+        from panama.models.shield import CSPIBTShield
+
+        shielded = CSPIBTShield(policy, env)
+
+        def act(td: TensorDictBase) -> torch.Tensor:
+            return shielded(td).get(keys.ACTION)
+    else:
+
+        def act(td: TensorDictBase) -> torch.Tensor:
+            return greedy_action(policy, td)
+
     start = EpisodeStarts.of(env.state)
     b = len(steps)
     taken = np.zeros(b, dtype=bool)  # (B,) the row's start is decided
@@ -113,7 +131,7 @@ def policy_starts(
     cell = start.cell.copy()  # (B, N) int64 flat, before the step
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         for t in range(1, int(steps.max()) + 1):
-            td.set(keys.ACTION, greedy_action(policy, td))
+            td.set(keys.ACTION, act(td))
             td = env.step(td)
             new = env.state.cell.cpu().numpy()  # (B, N) int64 flat
             still = np.where((new != cell).any(1), 0, still + 1)

@@ -153,6 +153,7 @@ def expert_rollouts(
     start_policy: TensorDictModuleBase | None = None,
     start_steps: tuple[int, int] | None = None,
     advance: Callable[[float], None] | None = None,
+    start_shield: bool = False,
 ) -> tuple[TensorDict, dict[str, float | str]]:
     """Plan episodes of ``env_cfg``'s training distribution and replay them in PanamaEnv.
 
@@ -179,6 +180,8 @@ def expert_rollouts(
         advance: called with the work done, in episodes: half an episode when it is planned,
             the other half when it is replayed in the env (which of the two takes longer
             depends on the planner), so a caller's bar over ``episodes`` moves evenly.
+        start_shield: ``start_policy`` plays through the CS-PIBT shield (the states the
+            shielded policy reaches; ``policy_starts``).
 
     Returns:
         ``(demos, stats)``. ``demos`` is ``[E, T]`` (E = ``episodes`` unless the bounded number
@@ -222,7 +225,7 @@ def expert_rollouts(
         else:
             t1 = time.perf_counter()
             steps = play.integers(lo, hi + 1, size=env.batch_size[0])  # (B,) int64
-            starts.append(policy_starts(env, td, start_policy, steps))
+            starts.append(policy_starts(env, td, start_policy, steps, start_shield))
             policy_s += time.perf_counter() - t1
         t1 = time.perf_counter()
         plans.append(plan_batch(env, planner, episodes - solved, seeds, time_limit_s, starts[-1]))
