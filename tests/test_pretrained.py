@@ -127,3 +127,35 @@ def test_a_policy_continued_from_an_earlier_run_lists_both_runs_stages(tmp_path:
         (0, "run", True), (1, "later", True)]  # the earlier run's unfinished stage 1 is left out
     assert card["git_revision"] == "def456" and card["earlier"]["git_revision"] == "abc123"
     assert card["earlier"]["config"] == "seed: 0\n" and card["config"] == "init_from: x\n"
+
+
+def _round(r: int, success: dict[str, float], cost: dict[str, float]) -> dict:
+    return {"round": r, "labels": 100 * (r + 1), "updates": 10, "fit_s": 1.0,
+            "eval": {k: {"shield_success": success[k], "shield_sum_of_costs": cost[k],
+                         "raw_success": 0.0} for k in success}}
+
+
+def test_an_imitation_run_ships_its_best_held_out_round_with_its_source_policys_stages(
+        tmp_path: Path):
+    run = tmp_path / "im"
+    run.mkdir()
+    rounds = [_round(0, {"a": 0.5, "b": 1.0}, {"a": 100.0, "b": 10.0}),
+              _round(1, {"a": 1.0, "b": 0.75}, {"a": 80.0, "b": 12.0}),  # mean 0.875
+              _round(2, {"a": 1.0, "b": 0.75}, {"a": 90.0, "b": 10.0})]  # same, cheaper
+    (run / "rounds.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rounds))
+    for r in range(3):
+        _checkpoint(run / f"round{r}.pt", seed=r)
+    (run / "config.yaml").write_text("init_from: panama\nrounds: 3\n")
+    (run / "git_revision.txt").write_text("fed789\n")
+    # round 1 costs 0.8 + 1.2 = 2.0 of round 0's, round 2 0.9 + 1.0 = 1.9: round 2 wins the tie
+    assert final_checkpoint(run) == run / "round2.pt"
+    source = pretrained.card("panama")
+    ship(run, "mine", dest=tmp_path)
+    card = pretrained.card("mine", tmp_path)
+    assert card["recipe"] == "imitation" and card["source_checkpoint"] == "round2.pt"
+    assert [r["round"] for r in card["rounds"]] == [0, 1, 2] and card["git_revision"] == "fed789"
+    assert [s["stage"] for s in card["stages"]] == [s["stage"] for s in source["stages"]]
+    assert card["earlier"] == {"policy": "panama", "git_revision": source["git_revision"],
+                               "config": source["config"]}
+    _, env_cfg = load_policy(tmp_path / "mine.pt")
+    assert env_cfg == ENV

@@ -30,8 +30,23 @@ from panama.training.run_summary import summarize
 POLICY_KEYS = (FORMAT_MARKER_KEY, "format", "model_config", "env_config", "model")
 
 
+IMITATION_ROUNDS = "rounds.jsonl"  # written by an imitation run (panama.training.imitation)
+
+
+def _rounds(run: Path) -> list[dict[str, Any]]:
+    path = run / IMITATION_ROUNDS
+    return [json.loads(x) for x in path.read_text().splitlines() if x.strip()] \
+        if path.is_file() else []
+
+
 def final_checkpoint(run: Path) -> Path:
-    """``stage<k>.pt`` of the highest graduated stage k; FileNotFoundError when none exists."""
+    """``stage<k>.pt`` of the highest graduated stage k (an imitation run: ``round<r>.pt`` of
+    the round chosen on held-out instances); FileNotFoundError when none exists."""
+    rounds = _rounds(run)
+    if rounds:
+        from panama.training.imitation.run import best_round
+
+        return run / f"round{best_round(rounds)}.pt"
     stages = sorted(run.glob("stage*.pt"), key=lambda p: int(p.stem.removeprefix("stage")))
     if not stages:
         raise FileNotFoundError(f"{run} has no stage<k>.pt: no stage graduated in this run")
@@ -63,6 +78,9 @@ def make_card(run: Path, checkpoint: Path, earlier: Path | None = None) -> dict[
     ``curriculum.start_stage=k``): its stages before k lead the table, and its revision and
     config are kept under ``earlier``.
     """
+    rounds = _rounds(run)
+    if rounds:
+        return _imitation_card(run, checkpoint, rounds)
     stages = summarize(run)
     card: dict[str, Any] = {
         "source_checkpoint": checkpoint.name,
@@ -76,6 +94,32 @@ def make_card(run: Path, checkpoint: Path, earlier: Path | None = None) -> dict[
         card["stages"] = before + [s | {"run": run.name} for s in stages]
         card["earlier"] = {"run": earlier.name, "git_revision": _revision(earlier),
                            "config": _text(earlier / "config.yaml")}
+    return card
+
+
+def _imitation_card(run: Path, checkpoint: Path, rounds: list[dict[str, Any]]) -> dict[str, Any]:
+    """An imitation run's record: its rounds (labels, fitting, held-out results) and, when it
+    started from a shipped policy, that policy's own card (its stages lead the table)."""
+    import yaml
+
+    config = _text(run / "config.yaml")
+    source = (yaml.safe_load(config) or {}).get("init_from") if config else None
+    card: dict[str, Any] = {
+        "recipe": "imitation",
+        "source_checkpoint": checkpoint.name,
+        "git_revision": _revision(run),
+        "config": config,
+        "rounds": rounds,
+        "stages": [],
+    }
+    from panama.pretrained import card as shipped_card
+    from panama.pretrained import is_pretrained
+
+    if isinstance(source, str) and is_pretrained(source):
+        earlier = shipped_card(source)
+        card["stages"] = [st | {"run": st.get("run", source)} for st in earlier.get("stages", [])]
+        card["earlier"] = {"policy": source, "git_revision": earlier.get("git_revision"),
+                           "config": earlier.get("config")}
     return card
 
 
@@ -93,9 +137,9 @@ def ship(
     if not name.isidentifier():
         raise ValueError(f"policy name {name!r} must be a Python identifier (e.g. panama_net)")
     checkpoint = checkpoint or final_checkpoint(run)
+    card = make_card(run, checkpoint, earlier)  # first: it may read the card being replaced
     weights = save_atomic(policy_payload(checkpoint), dest / f"{name}{WEIGHTS_SUFFIX}")
     card_path = dest / f"{name}{CARD_SUFFIX}"
-    card = make_card(run, checkpoint, earlier)
     _write_text_atomic(json.dumps(card, indent=1, default=float), card_path)
     return weights, card_path
 

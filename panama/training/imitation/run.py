@@ -41,6 +41,7 @@ from panama.training.imitation.dataset import LabelledStates
 from panama.training.imitation.fit import FitConfig, agreement, fit, make_optimizer
 from panama.training.imitation.sources import SourceConfig
 from panama.training.progress import RunProgress
+from panama.training.run_logger import git_revision
 from panama.utils.validate import require_int, require_number
 
 log = logging.getLogger("panama.imitation")
@@ -171,6 +172,8 @@ def run_imitation(cfg: ImitationConfig, run_dir: Path, bars: RunProgress | None 
     bars = bars or RunProgress(bars=False)
     if resolved_yaml is not None and not (run_dir / "config.yaml").exists():
         (run_dir / "config.yaml").write_text(resolved_yaml)
+    if not (run_dir / "git_revision.txt").exists():
+        (run_dir / "git_revision.txt").write_text(git_revision() + "\n")
     torch.manual_seed(cfg.seed)
     qnet, model_cfg, base = _network(cfg)
     optimizer = make_optimizer(qnet, cfg.fit)
@@ -229,6 +232,26 @@ def run_imitation(cfg: ImitationConfig, run_dir: Path, bars: RunProgress | None 
     return records
 
 
+def best_round(records: list[dict[str, Any]]) -> int:
+    """The round to ship, chosen on held-out generated instances only: the highest mean
+    shielded success over the sources, then the lowest mean shielded sum of costs relative to
+    the first round's (so large instances do not outweigh small ones)."""
+    if not records:
+        raise ValueError("no finished round to choose from")
+    if not all("eval" in r for r in records):
+        return records[-1]["round"]
+    first = records[0]["eval"]
+
+    def score(r: dict[str, Any]) -> tuple[float, float]:
+        ev = r["eval"]
+        success = float(np.mean([m["shield_success"] for m in ev.values()]))
+        cost = float(np.mean([m["shield_sum_of_costs"] / max(first[k]["shield_sum_of_costs"], 1.0)
+                              for k, m in ev.items()]))
+        return success, -cost
+
+    return max(records, key=score)["round"]
+
+
 def _round_qnet(run_dir: Path, r: int) -> torch.nn.Module:
     qnet, _ = load_qnet(run_dir / f"round{r}.pt")
     return qnet
@@ -240,4 +263,4 @@ def _save_state(run_dir: Path, qnet: torch.nn.Module, optimizer: torch.optim.Opt
                  "progress": dict(progress)}, run_dir / STATE)
 
 
-__all__ = ["ImitationConfig", "evaluate_sources", "policy_checkpoint", "run_imitation"]
+__all__ = ["ImitationConfig", "best_round", "evaluate_sources", "policy_checkpoint", "run_imitation"]
