@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from panama.env import PanamaEnv, keys
+from panama import keys
+from panama.env import PanamaEnv
 from panama.env.conflicts import bumped_targets
 from panama.mapf.cs_pibt import cs_pibt_batch
 from panama.training.checkpoint import load_qnet

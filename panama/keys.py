@@ -4,7 +4,7 @@ Everything that writes or reads a PANAMA TensorDict (the env, the models, the co
 replay buffer, the evaluation) spells keys through these constants and derives observation sizes
 through :func:`observation_shape`, so a renamed key or a new channel is one edit. This module
 imports nothing heavy (no torch, numba or ``panama.env``): a script or a worker can read the
-contract without building an env. ``panama.env.keys`` re-exports it.
+contract without building an env.
 
 Shapes use ``*B`` for the env's batch size and ``N`` for the number of agents.
 """

@@ -11,8 +11,9 @@ import torch
 pytest.importorskip("onnxruntime")
 pytest.importorskip("onnxscript")
 
+from panama import keys
 from panama.deploy import OnnxPolicy
-from panama.env import EnvConfig, PanamaEnv, keys
+from panama.env import EnvConfig, PanamaEnv
 from panama.export import export_onnx
 from panama.models import QNetConfig, build_qnet
 from panama.training import load_policy

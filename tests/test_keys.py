@@ -18,13 +18,6 @@ def test_importing_keys_pulls_in_no_env_numba_or_torch():
     assert out.stdout.strip() == "[]"
 
 
-def test_env_keys_is_the_same_contract():
-    from panama.env import keys as env_keys
-
-    for name in keys.__all__:
-        assert getattr(env_keys, name) is getattr(keys, name), name
-
-
 def test_observation_shape_is_derived_once():
     assert observation_shape(3, 2) == ObservationShape((4, 7, 7), 7)
     assert ObservationShape() == EnvConfig().observation_shape == observation_shape(7, 5)

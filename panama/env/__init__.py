@@ -3,11 +3,10 @@
 ``from panama.env import PanamaEnv, EnvConfig, make_env``; the Gymnasium adapter lives in
 ``panama.env.gym`` (imports gymnasium, registers "panama/Panama-v0"), the PettingZoo one in
 ``panama.env.pettingzoo`` (the ``pettingzoo`` extra), layout transforms for stock models in
-``panama.env.layouts``. The TensorDict keys are in ``panama.keys`` (``panama.env.keys``
-re-exports them).
+``panama.env.layouts``. The TensorDict keys are in ``panama.keys`` (``from panama import keys``:
+it imports no torch, numba or env).
 """
 
-from panama.env import keys
 from panama.env.backends import BACKENDS, StepBackend
 from panama.env.config import EnvConfig, RewardConfig
 from panama.env.env import PanamaEnv
@@ -26,6 +25,6 @@ from panama.env.types import EnvState, StepEvents
 __all__ = [
     "BACKENDS", "EnvConfig", "EnvState", "FixedInstances", "InstanceGenerator", "PanamaEnv",
     "RandomInstances", "RewardConfig", "RewardFunction", "RewardWeights", "ScenarioInstances",
-    "ShapedReward", "StepBackend", "StepEvents", "keys", "make_env", "make_generator",
+    "ShapedReward", "StepBackend", "StepEvents", "make_env", "make_generator",
     "pool_map_seeds",
 ]

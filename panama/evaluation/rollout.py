@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from panama.env import EnvConfig, FixedInstances, PanamaEnv, keys
+from panama import keys
+from panama.env import EnvConfig, FixedInstances, PanamaEnv
 from panama.evaluation.instances import Instance
 from panama.evaluation.types import Outcome, PolicySpec, Settings
 from panama.models.shield import CSPIBTShield

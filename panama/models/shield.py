@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from panama.env import keys as K
+from panama import keys as K
 from panama.env.conflicts import bumped_targets
 from panama.mapf.cs_pibt import (
     STALL_STEPS,

@@ -18,7 +18,8 @@ import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 
-from panama.env import PanamaEnv, keys
+from panama import keys
+from panama.env import PanamaEnv
 from panama.maps import ACTION_DELTAS
 from panama.training.demo_starts import EpisodeStarts, next_step
 

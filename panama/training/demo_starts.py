@@ -19,7 +19,8 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
-from panama.env import PanamaEnv, keys
+from panama import keys
+from panama.env import PanamaEnv
 from panama.env.types import EnvState
 
 # A row whose agents all stood still this many consecutive steps is deadlocked: take its state.

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-from panama.env import EnvConfig, keys
+from panama import keys
+from panama.env import EnvConfig
 from panama.evaluation import rollout as rollout_mod
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.instances import Instance

@@ -12,7 +12,7 @@ import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from panama.env import keys
+from panama import keys
 from panama.env.conflicts import bumped_targets
 from panama.mapf.checker import validate_solution
 from panama.mapf.pibt import Workspace, plan_pibt, prepare

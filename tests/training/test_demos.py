@@ -12,7 +12,8 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.envs.utils import step_mdp
 
-from panama.env import EnvConfig, keys, make_env
+from panama import keys
+from panama.env import EnvConfig, make_env
 from panama.mapf import PlanResult, get_planner, register_planner
 from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_policy
 from panama.training.demos import (
