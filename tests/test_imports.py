@@ -106,8 +106,8 @@ def test_the_graph_sees_imports_inside_functions():
     graph = import_graph()
     # policies.py imports the env rollout inside a function (torch only when an env runs).
     assert "panama.evaluation.rollout" in graph["panama.evaluation.policies"]
-    # the package imports the runner for type checkers only, and reaches mapf's __init__
-    assert {"panama.evaluation.runner", "panama.mapf"} <= graph["panama.evaluation"]
+    # the package imports the runner and its config for type checkers only
+    assert {"panama.evaluation.runner", "panama.evaluation.config"} <= graph["panama.evaluation"]
 
 
 def test_find_cycle_reports_a_cycle():

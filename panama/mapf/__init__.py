@@ -5,14 +5,13 @@ Depends only on ``maps`` and ``planning`` (never on ``env``, ``training`` or ``e
 the training's demonstrations replay these planners' plans, and the evaluation compares the
 learned policy against them.
 
-Importing this package is cheap: the numba-backed planners load on first use, either through
-the registry (``get_planner("lacam")``) or as attributes (``panama.mapf.plan_lacam``).
+Planners are found by name through the registry, the one list of them (``get_planner("lacam")``,
+``available_planners()``); a planner's own options live beside it (``panama.mapf.lacam``,
+``panama.mapf.refine.RefineConfig``). Importing this package is cheap: the registry imports a
+numba-backed planner only when it is first asked for.
 """
 
 from __future__ import annotations
-
-import importlib
-from typing import TYPE_CHECKING, Any
 
 from panama.mapf.checker import (
     agent_costs,
@@ -34,55 +33,20 @@ from panama.mapf.types import (
     Violation,
 )
 
-if TYPE_CHECKING:  # what __getattr__ loads on first use, for type checkers and IDEs
-    from panama.mapf.independent import count_conflicts, plan_independent
-    from panama.mapf.lacam import plan_lacam, plan_lacam_net
-    from panama.mapf.pibt import plan_pibt, plan_pibt_net, plan_pibt_swap, plan_pibt_swap_env
-    from panama.mapf.refine import RefineConfig
-
-# name -> module, imported on first access so numba compiles only what is used.
-_ON_FIRST_USE = {
-    "plan_pibt": "panama.mapf.pibt",
-    "plan_pibt_net": "panama.mapf.pibt",
-    "plan_pibt_swap": "panama.mapf.pibt",
-    "plan_pibt_swap_env": "panama.mapf.pibt",
-    "plan_lacam": "panama.mapf.lacam",
-    "plan_lacam_net": "panama.mapf.lacam",
-    "plan_independent": "panama.mapf.independent",
-    "count_conflicts": "panama.mapf.independent",
-    "RefineConfig": "panama.mapf.refine",
-}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _ON_FIRST_USE:
-        return getattr(importlib.import_module(_ON_FIRST_USE[name]), name)
-    raise AttributeError(f"module 'panama.mapf' has no attribute {name!r}")
-
-
 __all__ = [
     "VIOLATION_KINDS",
     "PlanResult",
     "Planner",
-    "RefineConfig",
     "SavedSolution",
     "ValidationReport",
     "Violation",
     "agent_costs",
     "available_planners",
-    "count_conflicts",
     "get_planner",
     "isr",
     "load_paths",
     "makespan",
     "plan",
-    "plan_independent",
-    "plan_lacam",
-    "plan_lacam_net",
-    "plan_pibt",
-    "plan_pibt_net",
-    "plan_pibt_swap",
-    "plan_pibt_swap_env",
     "recheck",
     "register_planner",
     "save_paths",

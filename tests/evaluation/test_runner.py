@@ -14,13 +14,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from panama.evaluation import register_planner
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.instances import generated_instances, scenario_instances
 from panama.evaluation.reports import read_csv, summarize
 from panama.evaluation.runner import outcome_to_row, report_invalid, run_evaluation
 from panama.evaluation.types import Outcome, PolicySpec, ResultRow, Settings
-from panama.mapf import PlanResult, load_paths, recheck
+from panama.mapf import PlanResult, load_paths, recheck, register_planner
 
 REPO = Path(__file__).resolve().parents[2]
 SCEN = "random-32-32-10-random-1.scen"

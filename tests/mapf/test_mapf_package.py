@@ -1,29 +1,25 @@
-"""panama.mapf's public surface: one object per name (also through panama.evaluation), and an
-import that compiles nothing."""
+"""panama.mapf's public surface: one object per name, planners by name through the registry, and
+an import that compiles nothing."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 
-import panama.evaluation as ev
 import panama.mapf as mapf
 
 
-def test_names_are_the_modules_objects_and_evaluation_re_exports_them():
+def test_names_are_the_modules_objects_and_planners_come_from_the_registry():
     from panama.mapf import checker, lacam, pibt, registry, solutions, types
 
-    assert (
-        mapf.plan_lacam is lacam.plan_lacam and mapf.plan_pibt_swap_env is pibt.plan_pibt_swap_env
-    )
+    assert mapf.get_planner("lacam") is lacam.plan_lacam
+    assert mapf.get_planner("pibt_swap_env") is pibt.plan_pibt_swap_env
     assert mapf.get_planner is registry.get_planner and mapf.load_paths is solutions.load_paths
     assert (
         mapf.validate_solution is checker.validate_solution and mapf.PlanResult is types.PlanResult
     )
     for name in mapf.__all__:
         assert getattr(mapf, name) is not None, name
-    for name in set(ev.__all__) & set(mapf.__all__):
-        assert getattr(ev, name) is getattr(mapf, name), name
 
 
 def test_importing_mapf_loads_no_kernel_env_or_torch():
