@@ -1,23 +1,14 @@
 """RGB frames of one env drawn with numpy (no matplotlib): map, SINR, goals, intentions, agents.
 
-Cells are coloured by D-Net's one palette (``panama.wireless.palette``), imported with this
-module, which the env loads only when it renders.
+Cells and agents are coloured by the one palette (``panama.wireless.palette``), imported with
+this module, which the env loads only when it renders.
 """
 
 from __future__ import annotations
 
-import colorsys
-
 import numpy as np
 
-from panama.wireless.palette import sinr_colors, sinr_rgb
-
-
-def agent_colors(n: int) -> np.ndarray:
-    """(N, 3) uint8 distinct hues (golden-ratio spacing)."""
-    hues = (np.arange(n) * 0.618033988749895) % 1.0
-    rgb = [colorsys.hsv_to_rgb(h, 0.75, 0.9) for h in hues]
-    return (np.asarray(rgb).reshape(n, 3) * 255).astype(np.uint8)
+from panama.wireless.palette import agent_colors, sinr_rgb
 
 
 def render_frame(blocked: np.ndarray, cells: np.ndarray, goals: np.ndarray,
@@ -61,4 +52,4 @@ def render_frame(blocked: np.ndarray, cells: np.ndarray, goals: np.ndarray,
     return img
 
 
-__all__ = ["agent_colors", "render_frame", "sinr_colors"]
+__all__ = ["render_frame"]

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from panama.viz.heatmap import (
-    agent_colors,
     cell_points,
     draw_sinr,
     map_figure_size,
@@ -65,6 +64,8 @@ def render_gif(
     """
     from PIL import Image
 
+    from panama.wireless.palette import agent_colors  # with draw_sinr's palette, on use only
+
     paths = np.asarray(paths)
     n = paths.shape[1]
     if intentions is None:
@@ -72,7 +73,7 @@ def render_gif(
     fig = new_figure(*map_figure_size(blocked.shape), dpi=dpi)
     ax = fig.add_subplot(1, 1, 1)
     draw_sinr(ax, blocked, sinr_db, alpha=0.55)
-    colors = agent_colors(n)
+    colors = agent_colors(n) / 255.0
     cell = cell_points(blocked.shape)
     size = max(30.0, (0.9 * cell) ** 2)  # marker area (pt^2): most of a cell, visible on big maps
     ax.scatter(

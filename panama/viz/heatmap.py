@@ -1,8 +1,8 @@
 """SINR heat maps: the network under the map, and an episode's trajectories on top of it.
 
 matplotlib is imported inside the functions (Agg canvas, no pyplot state), so importing
-``panama.viz`` stays cheap and works headless. Cells take D-Net's one palette and SINR range
-(``panama.wireless.palette``), as in the env's frames and the twin plot.
+``panama.viz`` stays cheap and works headless. Cells and agents take the one palette and SINR
+range (``panama.wireless.palette``), as in the env's frames and the twin plot.
 """
 
 from __future__ import annotations
@@ -68,14 +68,6 @@ def draw_sinr(
     return image
 
 
-def agent_colors(n: int) -> np.ndarray:
-    """(N, 4) RGBA, distinct for small N, cycling a qualitative map for large N."""
-    from matplotlib import colormaps
-
-    cmap = colormaps["tab20" if n > 10 else "tab10"]
-    return np.array([cmap(i % cmap.N) for i in range(n)])
-
-
 def outline(width: float) -> Any:
     """A black under-stroke that keeps a coloured line readable on any background."""
     from matplotlib import patheffects
@@ -98,10 +90,12 @@ def plot_episode(
         paths: (T+1, N, 2) int (row, col).
         goals: (N, 2) int (row, col).
     """
+    from panama.wireless.palette import agent_colors
+
     fig = new_figure(*map_figure_size(blocked.shape))
     ax = fig.add_subplot(1, 1, 1)
     draw_sinr(ax, blocked, sinr_db, alpha=0.6)
-    colors = agent_colors(paths.shape[1])
+    colors = agent_colors(paths.shape[1]) / 255.0
     ms = max(2.0, 0.7 * cell_points(blocked.shape))
     for i in range(paths.shape[1]):
         ax.plot(
@@ -124,7 +118,6 @@ def plot_episode(
 
 
 __all__ = [
-    "agent_colors",
     "cell_points",
     "draw_sinr",
     "map_figure_size",

@@ -1,14 +1,16 @@
-"""The one SINR palette, range and renderer behind every picture of D-Net.
+"""The one palette behind every picture: SINR colours, range and renderer, and agent colours.
 
 The env's frames (``panama.env.viewer``), the evaluation's heat maps and animations
 (``panama.viz``) and the twin plot (``panama.wireless.plot``) all colour a cell by its SINR
 through :func:`sinr_colors` over :data:`SINR_RANGE_DB`, so a colour means the same SINR in every
-figure. numpy only: the env draws without matplotlib; :func:`sinr_colormap` builds the matching
-matplotlib colormap (imported lazily) for colour bars.
+figure, and agent i by ``agent_colors(n)[i]``, so an agent keeps its colour from the env's frames
+to the evaluation's GIFs. numpy only: the env draws without matplotlib; :func:`sinr_colormap`
+builds the matching matplotlib colormap (imported lazily) for colour bars.
 """
 
 from __future__ import annotations
 
+import colorsys
 from typing import Any
 
 import numpy as np
@@ -54,6 +56,15 @@ def sinr_rgb(
     return np.where(np.asarray(blocked, dtype=bool)[..., None], OBSTACLE_RGB, free).astype(np.uint8)
 
 
+def agent_colors(n: int) -> np.ndarray:
+    """(N, 3) uint8 agent colours: hues spaced by the golden ratio, so neighbours in index order
+    differ for any N (a qualitative map would repeat after its 10 or 20 entries). matplotlib takes
+    ``agent_colors(n) / 255``."""
+    hues = (np.arange(n) * 0.618033988749895) % 1.0
+    rgb = [colorsys.hsv_to_rgb(h, 0.75, 0.9) for h in hues]
+    return (np.asarray(rgb).reshape(n, 3) * 255).astype(np.uint8)
+
+
 def sinr_colormap(n: int = 256) -> Any:
     """The palette as a matplotlib ``ListedColormap`` of ``n`` colours (for colour bars)."""
     from matplotlib.colors import ListedColormap
@@ -75,6 +86,7 @@ __all__ = [
     "OBSTACLE_RGB",
     "SINR_RANGE_DB",
     "SINR_STOPS",
+    "agent_colors",
     "sinr_colorbar",
     "sinr_colormap",
     "sinr_colors",

@@ -1,4 +1,5 @@
-"""One SINR palette and range: exact colours, and the env, viz and twin plot all draw with it."""
+"""One palette: exact SINR colours and range, agent colours, and the env, viz and twin plot all
+draw with it."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from panama.wireless.palette import (
     FREE_RGB,
     OBSTACLE_RGB,
     SINR_RANGE_DB,
+    agent_colors,
     sinr_colormap,
     sinr_colors,
     sinr_rgb,
@@ -57,3 +59,13 @@ def test_env_frames_and_viz_heat_maps_use_the_palette():
     ax = new_figure(2, 2).add_subplot(1, 1, 1)
     image = draw_sinr(ax, blocked, np.array([[-10.0, 0.0], [10.0, 30.0]]), colorbar=False)
     np.testing.assert_array_equal(np.asarray(image.get_array()), sinr_rgb(blocked, norm))
+
+
+def test_agent_colours_are_distinct_and_shared_by_env_frames():
+    colors = agent_colors(25)
+    assert colors.shape == (25, 3) and colors.dtype == np.uint8
+    assert len({tuple(c) for c in colors.tolist()}) == 25  # no repeat after 10 or 20 agents
+    assert agent_colors(0).shape == (0, 3)
+    blocked = np.zeros((1, 2), dtype=bool)
+    frame = render_frame(blocked, cells=np.array([0, 1]), goals=np.array([1, 0]), scale=6)
+    assert frame[3, 3].tolist() == colors[0].tolist() and frame[3, 9].tolist() == colors[1].tolist()
