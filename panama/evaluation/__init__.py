@@ -8,8 +8,9 @@ Importing this package is cheap: the runner's entry points (``run_evaluation``, 
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from panama.utils.lazy import lazy_attributes
 
 if TYPE_CHECKING:  # what __getattr__ loads on first use, for type checkers and IDEs
     from panama.evaluation.config import EvalConfig
@@ -17,20 +18,15 @@ if TYPE_CHECKING:  # what __getattr__ loads on first use, for type checkers and 
     from panama.evaluation.runner import run_evaluation
     from panama.evaluation.types import EvalRun
 
-# name -> module, imported on first access (the runner's dependencies).
-_ON_FIRST_USE = {
-    "EvalConfig": "panama.evaluation.config",
-    "EvalRun": "panama.evaluation.types",
-    "run_evaluation": "panama.evaluation.runner",
-    "read_csv": "panama.evaluation.reports",
-    "summarize": "panama.evaluation.reports",
-}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _ON_FIRST_USE:
-        return getattr(importlib.import_module(_ON_FIRST_USE[name]), name)
-    raise AttributeError(f"module 'panama.evaluation' has no attribute {name!r}")
+# imported on first access (the runner's dependencies)
+__getattr__ = lazy_attributes(
+    __name__,
+    "panama.evaluation.config:EvalConfig",
+    "panama.evaluation.types:EvalRun",
+    "panama.evaluation.runner:run_evaluation",
+    "panama.evaluation.reports:read_csv",
+    "panama.evaluation.reports:summarize",
+)
 
 
 __all__ = ["EvalConfig", "EvalRun", "read_csv", "run_evaluation", "summarize"]

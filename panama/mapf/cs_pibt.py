@@ -30,10 +30,11 @@ module (configs do, for the defaults) compiles nothing.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+from panama.utils.lazy import lazy_attributes
 
 if TYPE_CHECKING:  # compiled, loaded on first use (importing this module loads no kernel)
     from panama.mapf.cs_pibt_kernels import cs_pibt_batch, cs_pibt_step
@@ -133,10 +134,9 @@ def initial_priority(distance: np.ndarray, num_cells: int, tiebreak: np.ndarray)
     return (distance + (n - tiebreak) / (n + 1.0)) / (num_cells + 1.0)
 
 
-def __getattr__(name: str) -> Any:
-    if name in ("cs_pibt_batch", "cs_pibt_step"):
-        return getattr(importlib.import_module("panama.mapf.cs_pibt_kernels"), name)
-    raise AttributeError(f"module 'panama.mapf.cs_pibt' has no attribute {name!r}")
+__getattr__ = lazy_attributes(
+    __name__, "panama.mapf.cs_pibt_kernels:cs_pibt_batch", "panama.mapf.cs_pibt_kernels:cs_pibt_step"
+)
 
 
 __all__ = [

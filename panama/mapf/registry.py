@@ -9,13 +9,13 @@ any numba kernel.
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
 
 import numpy as np
 
 from panama.mapf.types import Planner, PlanResult
 from panama.maps.grid import GridMap
+from panama.utils.lazy import load
 
 # name -> "module:attribute", resolved on first use so numba compiles only what is used.
 _BUILTIN: dict[str, str] = {
@@ -44,9 +44,7 @@ def get_planner(name: str) -> Planner:
     except KeyError:
         raise KeyError(f"unknown planner {name!r}; known: {available_planners()}") from None
     if isinstance(entry, str):
-        module, attr = entry.split(":")
-        entry = getattr(importlib.import_module(module), attr)
-        _REGISTRY[name] = entry
+        entry = _REGISTRY[name] = load(entry)
     return entry
 
 

@@ -2,7 +2,8 @@
 
 ``cache``: the byte-bounded LRU every process-wide cache uses and the map content hash its keys
 start with; ``validate``: the checks of the config dataclasses; ``lifeline``: worker processes
-that die with their parent; ``warmup``: once-per-process warm-ups of compiled code.
+that die with their parent; ``warmup``: once-per-process warm-ups of compiled code; ``lazy``:
+imports deferred to first use (the planner registry, package entry points).
 """
 
 from panama.utils.cache import LRUCache, content_hash, one_entry, value_nbytes
