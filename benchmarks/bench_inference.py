@@ -99,8 +99,7 @@ def main() -> None:
         print(f"| {n} | {fp32:.1f} | {half:.1f} | {cs:.2f} |")
 
     try:
-        from panama.deploy import OnnxPolicy
-        from panama.export import export_onnx
+        from panama.deploy import OnnxPolicy, export_onnx
 
         with tempfile.TemporaryDirectory() as tmp:
             path = export_onnx(args.policy, Path(tmp) / "policy.onnx")

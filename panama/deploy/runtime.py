@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-ENV_CONFIG_KEY = "panama.env_config"  # written by panama.export
+ENV_CONFIG_KEY = "panama.env_config"  # written by panama.deploy.export
 ACTIONS_KEY = "panama.actions"
 
 
@@ -62,4 +62,4 @@ class OnnxPolicy:
         return self.q_values(spatial, vector).argmax(-1).astype(np.int64)
 
 
-__all__ = ["OnnxPolicy"]
+__all__ = ["ACTIONS_KEY", "ENV_CONFIG_KEY", "OnnxPolicy"]

@@ -12,9 +12,8 @@ pytest.importorskip("onnxruntime")
 pytest.importorskip("onnxscript")
 
 from panama import keys
-from panama.deploy import OnnxPolicy
+from panama.deploy import OnnxPolicy, export_onnx
 from panama.env import EnvConfig, PanamaEnv
-from panama.export import export_onnx
 from panama.models import QNetConfig, build_qnet
 from panama.training import load_policy
 from panama.training.checkpoint import model_payload, observation_shape
