@@ -82,13 +82,14 @@ def fit(
     rng: np.random.Generator,
     advance: Callable[[float], None] | None = None,
 ) -> dict[str, float]:
-    """``updates`` steps on batches drawn uniformly from ``train_index``; mean loss and
-    top-1 agreement with the expert over the steps."""
+    """``updates`` steps on batches drawn uniformly (with replacement) from ``train_index``;
+    mean loss and top-1 agreement with the expert over the steps."""
     device = next(qnet.parameters()).device
     qnet.train()
     loss_sum, hits, seen = 0.0, 0, 0
     for _ in range(updates):
-        idx = rng.choice(train_index, size=min(cfg.batch_size, len(train_index)), replace=False)
+        # with replacement: drawing without it permutes all of train_index at every step
+        idx = train_index[rng.integers(0, len(train_index), size=cfg.batch_size)]
         spatial, vector, action = (x.to(device) for x in data.decode(idx))
         with autocast(device, cfg.precision):
             logits = qnet(spatial, vector).float()
