@@ -6,7 +6,7 @@ Kept: ``config.yaml``, ``git_revision.txt``, ``events.jsonl``, the ``eval/`` and
 CSV scalars and ``train/updates`` (what ``learning_curve.py --run-dir`` and
 ``panama.training.run_summary`` read to print the run's per-stage table and plot). Never a
 checkpoint (``last.pt``, ``stage<k>.pt``: 0.7-2.7 MB each) or the replay buffer: the policies
-users load are shipped in ``panama/pretrained/`` (``python -m panama.pretrained.ship``), and
+users load are shipped in ``panama/pretrained/`` (``python -m panama.training.ship``), and
 the recorded config reproduces the run (README, "Reproducing a shipped policy").
 """
 

@@ -12,9 +12,9 @@ import torch
 from panama import pretrained
 from panama.env import EnvConfig
 from panama.models import QNetConfig, build_qnet
-from panama.pretrained.ship import POLICY_KEYS, final_checkpoint, ship
 from panama.training import load_policy
 from panama.training.checkpoint import find_checkpoint, model_payload, observation_shape
+from panama.training.ship import POLICY_KEYS, final_checkpoint, ship
 
 ENV = EnvConfig(map="empty-8-8", num_agents=2, fov_radius=3)
 

@@ -9,8 +9,9 @@ results). Anything that takes a checkpoint path also takes one of these names::
     policy, env_cfg = load_policy("panama")
     python -m panama.evaluate policies=[panama,lacam]
 
-This module reads only the file system, so the registry can be asked what exists without
-importing torch. New files are written by ``python -m panama.pretrained.ship``.
+This module reads only the file system and imports nothing of ``panama``, so the registry can
+be asked what exists without importing torch, and the training's checkpoint loader can resolve
+a name through it. New files are written by ``python -m panama.training.ship``.
 """
 
 from __future__ import annotations

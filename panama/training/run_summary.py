@@ -1,7 +1,7 @@
 """What a training run dir says about itself: its CSV scalars, its events, one row per stage.
 
 Used by ``benchmarks/learning_curve.py`` (tables and plots) and by
-``panama.pretrained.ship`` (the graduation record shipped with a policy). Reads only files:
+``panama.training.ship`` (the graduation record shipped with a policy). Reads only files:
 ``csv/scalars/<name>.csv`` (step, value rows) and ``events.jsonl``.
 """
 

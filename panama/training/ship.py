@@ -1,6 +1,6 @@
 """Turn a finished training run into a shipped policy: ``<name>.pt`` plus its ``<name>.json``.
 
-    python -m panama.pretrained.ship /work/runs/full-2 --name panama
+    python -m panama.training.ship /work/runs/full-2 --name panama
 
 Takes the checkpoint of the last graduated stage (``stage<k>.pt``; ``--checkpoint`` picks
 another), keeps only what ``load_policy`` reads (weights, model and env config: ~0.7 MB, no
