@@ -1,6 +1,9 @@
 """The import graph of ``panama/``: no cycle (lazy imports included), and every package imports
-only the layers below it (maps -> planning -> wireless -> mapf -> env -> models -> training ->
-evaluation -> integrations; ``mapf``, the classical planners, sits below training, whose demonstrations use it).
+only the layers below it (utils -> keys -> maps -> data -> planning -> wireless -> viz -> mapf ->
+env -> models -> pretrained -> training -> deploy -> evaluation -> integrations; ``mapf``, the
+classical planners, sits below training, whose demonstrations use it; ``pretrained``, the
+shipped policies, is a file registry below the training that loads them). Above every layer sit
+the command entry points (``python -m panama.train`` ...), which nothing imports.
 
 The graph is read from the source with ``ast``, so it also sees imports inside functions and under
 ``TYPE_CHECKING``: a cycle held together by a lazy import still fails here.
@@ -14,16 +17,25 @@ from pathlib import Path
 PANAMA = Path(__file__).resolve().parents[1] / "panama"
 # Lower layers first; a package may import itself and any package before it.
 LAYERS = (
+    "utils",
+    "keys",
     "maps",
+    "data",
     "planning",
     "wireless",
+    "viz",
     "mapf",
     "env",
     "models",
+    "pretrained",
     "training",
+    "deploy",
     "evaluation",
     "integrations",
 )
+# Top-level command modules (``python -m panama.<name>``): they may import any layer, none may
+# import them.
+ENTRY_POINTS = ("evaluate", "export", "imitate", "train")
 
 
 def _module_names() -> dict[str, Path]:
@@ -136,3 +148,14 @@ def test_packages_import_only_lower_layers():
         if LAYERS.index(dst) > LAYERS.index(src)
     )
     assert not upward, upward
+
+
+def test_every_package_and_module_of_panama_has_a_layer_or_is_an_entry_point():
+    names = {m.split(".")[1] for m in _module_names() if m.count(".") >= 1}
+    assert names == set(LAYERS) | set(ENTRY_POINTS), sorted(names ^ (set(LAYERS) | set(ENTRY_POINTS)))
+
+
+def test_nothing_imports_an_entry_point():
+    entries = {f"panama.{name}" for name in ENTRY_POINTS}
+    importers = sorted(f"{m} -> {t}" for m, ts in import_graph().items() for t in ts & entries)
+    assert not importers, importers
