@@ -28,7 +28,7 @@ from typing import Protocol
 import torch
 
 from panama.env import kernels
-from panama.env.conflicts import resolve_conflicts
+from panama.env.conflicts import path_conflict, resolve_conflicts
 from panama.env.fields import path_rows
 from panama.env.network import LinkTables, link_values
 from panama.env.observer import Observer, take
@@ -89,7 +89,8 @@ class TorchBackend:
         target = take(self.moves, ((s.map_id * hw).unsqueeze(-1) + s.cell) * 5 + action)  # (B, N)
         new_cell = resolve_conflicts(s.cell, target, s.rank, hw, occ=self._occ, claim=self._claim)
         blocked = (action != 0) & (new_cell == s.cell)
-        conflict = obs.path_conflict(s.cell, new_cell, s.plan, s.rank)
+        conflict = path_conflict(s.cell, new_cell, s.plan[..., : obs.m], s.rank, obs.w,
+                                 obs.comm_range, obs.heard_rank(new_cell))
         d_new, plan = path_rows(s.paths, new_cell)
         on_goal = new_cell == s.goal
         rank = priority_ranks(d_new, on_goal, s.tiebreak)
@@ -137,7 +138,8 @@ class CompiledBackend:
             s.cell, action.contiguous(), s.rank, s.goal, s.map_id, self.moves, s.paths, s.plan,
             s.tiebreak, obs.dynamic, obs.pad_index, obs.m, obs.exact_by_rank, self._views)
         if not obs.exact_by_rank:
-            conflict = obs.path_conflict(s.cell, new_cell, s.plan, s.rank)
+            conflict = path_conflict(s.cell, new_cell, s.plan[..., : obs.m], s.rank, obs.w,
+                                     obs.comm_range)
         link = link_values(self.links, s.map_id, new_cell)
         sinr = None if link is None else link[0]
         # exact type: a subclass may change the terms

@@ -16,6 +16,10 @@ claimant, so the only further losses are cascades along these pointers: a mover 
 chain does not end at a staying agent (it ends at an empty cell, or in a rotation). Pointer
 doubling resolves all chains in ceil(log2(N + 2)) gathers. This equals iterating "find losers,
 revert them" to convergence (a property test checks it against such a reference).
+
+Path conflicts (a reward event, not a move rule; :func:`path_conflict`): after the move, an agent
+is in a path conflict when its new cell is one of the next m cells that a higher-priority agent
+within Chebyshev range R communicated to it at time t (what its intention channel showed).
 """
 
 from __future__ import annotations
@@ -150,4 +154,51 @@ def resolve_conflicts(
     return torch.where(moving, target, cell)
 
 
-__all__ = ["action_deltas", "bumped_targets", "move_table", "resolve_conflicts", "resolve_moves"]
+def visible_pairs(cell: torch.Tensor, rank: torch.Tensor, width: int,
+                  comm_range: int) -> torch.Tensor:
+    """(B, N, N) bool [b, i, j]: agent i hears agent j's intentions (j ranks higher, a smaller
+    rank, and is within Chebyshev range ``comm_range``). cell, rank: (B, N) int64."""
+    row, col = cell // width, cell % width
+    cheb = torch.maximum((row[:, :, None] - row[:, None, :]).abs(),
+                         (col[:, :, None] - col[:, None, :]).abs())
+    return (rank[:, None, :] < rank[:, :, None]) & (cheb <= comm_range)
+
+
+def path_conflict(
+    cell: torch.Tensor,
+    new_cell: torch.Tensor,
+    plan: torch.Tensor,
+    rank: torch.Tensor,
+    width: int,
+    comm_range: int,
+    heard_rank: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """(B, N) bool: the agent's new cell lies on a path communicated to it at time t.
+
+    Args:
+        cell, new_cell: (B, N) int64 cells before and after the move.
+        plan: (B, N, m) int64 communicated cells at time t (the next m planned cells).
+        rank: (B, N) int64 priority ranks at time t, 0 = highest.
+        width: map width W (cells are flat, ``row * W + col``).
+        comm_range: Chebyshev range R of intentions.
+        heard_rank: (B, N) float32, the smallest rank whose communicated path covers each
+            agent's new cell (N where none), when the observer's intention layer holds it
+            exactly (r + m <= R: every agent whose path reaches the cell is in range). The rule
+            is then one comparison per agent; None evaluates it pairwise, O(N²·m).
+    """
+    if heard_rank is not None:
+        return heard_rank < rank.to(heard_rank.dtype)
+    vis = visible_pairs(cell, rank, width, comm_range)  # (B, N, N)
+    on_path = (plan[:, None, :, :] == new_cell[:, :, None, None]).any(-1)  # (B, N, N)
+    return (vis & on_path).any(-1)
+
+
+__all__ = [
+    "action_deltas",
+    "bumped_targets",
+    "move_table",
+    "path_conflict",
+    "resolve_conflicts",
+    "resolve_moves",
+    "visible_pairs",
+]

@@ -4,7 +4,7 @@ Why: on CPU the torch version of a step is ~60 small ops (scatter, gather, argso
 doubling, the reward terms); at a few thousand agents per call their dispatch and intermediate
 tensors cost more than the work. One pass per env over its N agents does the same in a
 fraction of the time. The torch ops (conflicts.py, fields.path_rows, priority.py, reward.py,
-Observer.path_conflict / update / vector) stay the reference and the path for other devices;
+conflicts.path_conflict, Observer.update / vector) stay the reference and the path for other devices;
 backends.py puts both behind one interface, and tests/env/test_backends.py checks that both give
 identical TensorDicts and states.
 

@@ -27,6 +27,7 @@ import torch
 from torchrl.data import Bounded, Composite
 
 from panama import keys
+from panama.env.conflicts import visible_pairs
 
 
 def take(table: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
@@ -205,27 +206,15 @@ class Observer:
                                  vals, reduce="amax")
 
     # ---------------------------------------------------------------------------- intentions
-    def _visible_pairs(self, cell: torch.Tensor, rank: torch.Tensor) -> torch.Tensor:
-        """(B, N, N) bool [b, i, j]: agent i hears agent j (higher priority, within range)."""
-        row, col = cell // self.w, cell % self.w
-        cheb = torch.maximum((row[:, :, None] - row[:, None, :]).abs(),
-                             (col[:, :, None] - col[:, None, :]).abs())
-        return (rank[:, None, :] < rank[:, :, None]) & (cheb <= self.comm_range)
-
-    def path_conflict(self, cell: torch.Tensor, new_cell: torch.Tensor, plan: torch.Tensor,
-                      rank: torch.Tensor) -> torch.Tensor:
-        """(B, N) bool: the agent's new cell lies on a path communicated to it at time t.
-
-        Call before :meth:`update` (the layers still hold time t). cell, new_cell: (B, N); plan
-        (B, N, >=m) and rank (B, N) at time t.
-        """
-        if self.exact_by_rank:
-            flat = self.dynamic.view(self.dynamic.shape[0], -1)
-            heard = flat.gather(1, self.plane + take(self.pad_index, new_cell))  # -min rank
-            return heard + rank.to(torch.float32) > 0
-        vis = self._visible_pairs(cell, rank)  # (B, N, N)
-        on_path = (plan[:, None, :, : self.m] == new_cell[:, :, None, None]).any(-1)
-        return (vis & on_path).any(-1)
+    def heard_rank(self, cells: torch.Tensor) -> torch.Tensor | None:
+        """(B, N) float32: the smallest rank whose communicated path covers each of ``cells``
+        (B, N) (N where none), read from the intention layer; None when the layer does not hold
+        it exactly (``not exact_by_rank``). Call before :meth:`update` (the layer of time t);
+        ``conflicts.path_conflict`` takes it."""
+        if not self.exact_by_rank:
+            return None
+        flat = self.dynamic.view(self.dynamic.shape[0], -1)
+        return -flat.gather(1, self.plane + take(self.pad_index, cells))  # stored as -min rank
 
     # ---------------------------------------------------------------------------- observation
     def spatial(self, cell: torch.Tensor, plan: torch.Tensor,
@@ -265,7 +254,7 @@ class Observer:
 
     def _mark_pairwise(self, ch2: torch.Tensor, cell: torch.Tensor, plan: torch.Tensor,
                        rank: torch.Tensor) -> None:
-        vis = self._visible_pairs(cell, rank)  # (B, N, N)
+        vis = visible_pairs(cell, rank, self.w, self.comm_range)  # (B, N, N)
         row, col = cell // self.w, cell % self.w
         prow, pcol = plan[..., : self.m] // self.w, plan[..., : self.m] % self.w  # (B, N, m)
         dy = prow[:, None, :, :] - row[:, :, None, None] + self.r  # (B, N_obs, N_src, m)

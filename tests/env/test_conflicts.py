@@ -1,4 +1,4 @@
-"""Exact transitions of the conflict rules, on the pure function and through the env."""
+"""Exact transitions of the conflict rules, on the pure functions and through the env."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import torch
 from env_helpers import DOWN, LEFT, RIGHT, STAY, UP, ascii_env, positions, step
 
-from panama.env.conflicts import resolve_moves
+from panama.env.conflicts import path_conflict, resolve_moves, visible_pairs
 
 OPEN = """
 ....
@@ -150,3 +150,18 @@ def test_env_invariants_after_many_random_steps():
         cells = env.state.cell[0].tolist()
         assert len(set(cells)) == 5
         assert all(env.state.free[0, c] for c in cells)
+
+
+def test_path_conflict_pairwise_and_by_rank_on_a_hand_built_row():
+    # one row of 5 cells; agents at 0, 1, 4 with ranks 0, 1, 2 (agent 0 first)
+    cell, rank = torch.tensor([[0, 1, 4]]), torch.tensor([[0, 1, 2]])
+    plan = torch.tensor([[[1, 2], [2, 3], [3, 2]]])  # (1, 3, m=2) communicated cells
+    new_cell = torch.tensor([[1, 2, 3]])
+    # agent 0 ends on its own path only; agent 1 on agent 0's; agent 2 on agent 1's
+    assert path_conflict(cell, new_cell, plan, rank, 5, 4).tolist() == [[False, True, True]]
+    # at range 1 agent 2 (cell 4) hears nobody; agent 1 still hears agent 0 next to it
+    assert visible_pairs(cell, rank, 5, 1)[0, 2].tolist() == [False, False, False]
+    assert path_conflict(cell, new_cell, plan, rank, 5, 1).tolist() == [[False, True, False]]
+    # the same rule from the smallest rank covering each new cell (cells 1, 2, 3: 0, 0, 1)
+    heard = torch.tensor([[0.0, 0.0, 1.0]])
+    assert path_conflict(cell, new_cell, plan, rank, 5, 4, heard).tolist() == [[False, True, True]]
