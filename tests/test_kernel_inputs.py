@@ -12,8 +12,8 @@ kernel by kernel (``entry point -> kernel``: where its outside indices are check
 - ``maps.component_labels -> _label``: any 2-D grid (checked).
 - ``planning.distance_fields / bfs_fields``: goals must be (A, 2); goals off the map give an
   unreachable field. ``next_cells / greedy_descent``: positions checked on the map.
-- ``mapf.plan_pibt / plan_lacam -> pibt, lacam, refine kernels``: ``pibt.prepare`` checks starts
-  and goals; the env-priority ``tiebreak`` must be a permutation of the agents.
+- ``pibt.plan_pibt / lacam.plan_lacam -> pibt, lacam, refine kernels``: ``pibt.prepare`` checks
+  starts and goals; the env-priority ``tiebreak`` must be a permutation of the agents.
 - ``mapf.cs_pibt_grid``: the ranking is checked before the kernel (``check_ranking``).
 - ``evaluation.blackout_lower_bound -> _fewest``: starts and goals checked on the map.
 """
