@@ -2,8 +2,8 @@
 # panama.training.imitation.run.ImitationConfig (the `imitate_schema` structured config).
 # Labels: LaCAM* (0.2 s anytime budget) on generated instances of every map family at the
 # densities of real use, MovingAI-style starts and goals; then rounds that add LaCAM*'s answers
-# from where the shielded policy stalls. Nothing here is a benchmark instance: every map is
-# generated from seeds in-project.
+# from where the shielded policy (round 1) and the raw one (round 2) stall. Nothing here is a
+# benchmark instance: every map is generated from seeds in-project.
 defaults:
   - imitate_schema
   - _self_
@@ -13,7 +13,7 @@ planner: lacam
 time_limit_s: 0.2
 rounds: 3
 updates: 30000
-shield: true
+aggregation: [shield, raw]  # round 1 from the shielded policy's states, round 2 from the raw one's
 eval_episodes: 24
 sources:
   - {map: random-20-20-20, num_agents: 16, episodes: 256, aggregate_episodes: 64}

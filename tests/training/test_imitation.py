@@ -147,18 +147,21 @@ def _tiny_run(tmp_path: Path) -> Path:
 def test_a_run_writes_rounds_and_resumes_without_redoing_a_finished_round(tmp_path: Path):
     run = _tiny_run(tmp_path)
     first = (run / "round0.pt").read_bytes()
-    records = run_imitation(_tiny_cfg(tmp_path, 2), run)  # one more round on the same dir
-    assert [r["round"] for r in records] == [0, 1]
+    records = run_imitation(_tiny_cfg(tmp_path, 3), run)  # two more rounds on the same dir
+    assert [r["round"] for r in records] == [0, 1, 2]
     assert (run / "round0.pt").read_bytes() == first  # round 0 was not fitted again
     lines = [json.loads(x) for x in (run / "rounds.jsonl").read_text().splitlines()]
-    assert [r["round"] for r in lines] == [0, 1]
+    assert [r["round"] for r in lines] == [0, 1, 2]
+    starts = [r["labels_report"]["empty-8-8-n2"]["start"] for r in lines]
+    assert starts == ["reset", "shield", "raw"]  # the default aggregation: shielded, then raw
+    assert len(list((tmp_path / "c").glob("empty-8-8-n2-*.npz"))) == 3
     assert set(lines[1]["labels_report"]) == {"empty-8-8-n2"}  # the other source adds none
     assert lines[1]["labels"] > lines[0]["labels"]
     assert set(lines[1]["eval"]["empty-8-8-n3"]) >= {"raw_success", "shield_success"}
     _, env_cfg = load_policy(run / "round1.pt")
     assert env_cfg.observation_shape == BASE.observation_shape
     assert torch.load(run / "state.pt", weights_only=False)["progress"] == {
-        "round": 2, "done": 0, "rng": None}
+        "round": 3, "done": 0, "rng": None}
 
 
 def test_config_refuses_no_sources_and_unknown_planners():
@@ -166,6 +169,8 @@ def test_config_refuses_no_sources_and_unknown_planners():
         ImitationConfig(sources=[])
     with pytest.raises(ValueError, match=r"imitation\.planner: unknown planner 'lacma'"):
         ImitationConfig(planner="lacma", sources=[SourceConfig("empty-8-8", 2)])
+    with pytest.raises(ValueError, match=r"imitation\.aggregation: each entry must be one of"):
+        ImitationConfig(aggregation=["shielded"], sources=[SourceConfig("empty-8-8", 2)])
     with pytest.raises(ValueError, match="uniform_fraction"):
         SourceConfig("empty-8-8", 2, uniform_fraction=2.0)
 

@@ -1,7 +1,7 @@
 """The imitation recipe: labels from resets, fit; then rounds of aggregation and fitting.
 
 Round 0 labels ``episodes`` expert episodes of every source from fresh resets and fits the
-network on them. Each later round plays the current policy (through the shield by default, as
+network on them. Each later round plays the current policy (through the shield, as
 ``panama_cs`` runs) on new instances of every source, lets LaCAM* solve each from where the
 policy stalls, adds those labels to everything so far and fits again. After every round the
 policy is evaluated on held-out generated instances of every source (other seeds than any
@@ -47,7 +47,8 @@ from panama.utils.validate import require_int, require_number
 log = logging.getLogger("panama.imitation")
 STATE = "state.pt"
 ROUNDS = "rounds.jsonl"
-HELDOUT_SEED = 900_001  # evaluation instances: env seeds no label's source uses
+HELDOUT_SEED = 900_001
+AGGREGATION = ("shield", "raw")  # evaluation instances: env seeds no label's source uses
 
 
 @dataclass
@@ -64,7 +65,12 @@ class ImitationConfig:
         time_limit_s: the expert's anytime budget per instance.
         rounds: 1 = labels from resets only; each further round aggregates.
         updates: learning steps per round.
-        shield: aggregation plays the policy through the CS-PIBT shield (False: raw).
+        aggregation: how each aggregation round plays the policy before the expert takes
+            over, ``shield`` (through the CS-PIBT shield, as ``panama_cs`` runs) or ``raw``
+            (greedy, as ``panama`` runs); entry r-1 is round r's, repeated cyclically. The
+            two fail differently: shielded, agents stall in long queues; raw, an agent resting
+            on its goal never steps aside for one that must pass (the raw policy of round 0
+            ends most 16-agent episodes with every agent off its goal blocked for good).
         holdout_labels: labels kept out of fitting to measure agreement.
         eval_episodes: held-out evaluation episodes per source after each round (0: none).
         checkpoint_updates: write ``state.pt`` every this many steps.
@@ -81,7 +87,7 @@ class ImitationConfig:
     time_limit_s: float = 0.2
     rounds: int = 3
     updates: int = 20_000
-    shield: bool = True
+    aggregation: list[str] = field(default_factory=lambda: ["shield", "raw"])
     holdout_labels: int = 20_000
     eval_episodes: int = 32
     checkpoint_updates: int = 2_000
@@ -98,6 +104,9 @@ class ImitationConfig:
                          ("eval_episodes", 0), ("checkpoint_updates", 1), ("seed", 0)):
             require_int(f"imitation.{name}", getattr(self, name), lo)
         require_number("imitation.time_limit_s", self.time_limit_s, positive=True)
+        if not self.aggregation or any(m not in AGGREGATION for m in self.aggregation):
+            raise ValueError(f"imitation.aggregation: each entry must be one of {AGGREGATION}, "
+                             f"got {self.aggregation}")
         from panama.mapf.registry import available_planners
 
         if self.planner not in available_planners():
@@ -129,14 +138,15 @@ def _labels(cfg: ImitationConfig, base: EnvConfig, round_: int, start: Any,
         if count == 0:
             continue
         seed = cfg.seed * 1_000_003 + 10_007 * round_ + 101 * i + 1
+        mode = "reset" if round_ == 0 else cfg.aggregation[(round_ - 1) % len(cfg.aggregation)]
         with bars.task(f"round {round_} · labels {src.name}", count, "ep") as advance:
             labels, stats = collect_labels(
                 src, base, count, seed, cfg.planner, cfg.time_limit_s,
-                start_policy=None if round_ == 0 else start, shield=cfg.shield,
+                start_policy=None if round_ == 0 else start, shield=mode == "shield",
                 cache=cache, advance=advance,
             )
         parts.append(labels)
-        report[src.name] = stats
+        report[src.name] = stats | {"start": mode}
         log.info("round %d labels %s: %s", round_, src.name, stats)
     return parts, report
 
