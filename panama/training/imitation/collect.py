@@ -44,10 +44,11 @@ def weights_digest(module: torch.nn.Module | None) -> str:
 
 def label_key(source: SourceConfig, env_cfg: EnvConfig, planner: str, time_limit_s: float,
               seed: int, episodes: int, start: str, shield: bool) -> str:
-    """Digest of everything that decides a label file's content."""
+    """Digest of everything that decides a label file's content (the shield only matters
+    when a policy plays first)."""
     spec = {"source": dataclasses.asdict(source), "env": dataclasses.asdict(env_cfg),
             "planner": planner, "time_limit_s": time_limit_s, "seed": seed,
-            "episodes": episodes, "start": start, "shield": shield}
+            "episodes": episodes, "start": start, "shield": shield if start != "reset" else None}
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
