@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from panama.evaluation.benchmark.config import BenchmarkConfig
-from panama.mapf.cs_pibt import STALL_STEPS, SWAP
+from panama.mapf.cs_pibt import DISTANCE_PRIOR, STALL_STEPS, SWAP, TIE_NOISE
 from panama.utils.ray_runtime import RayConfig
 from panama.utils.validate import (
     require_in,
@@ -101,6 +101,12 @@ class EvalConfig:
         shield_swap: ``<policy>_cs`` entries: the shield adds PIBT+swap's swap technique, so
             two agents that meet head-on in a corridor get past each other (false = CS-PIBT
             as published; ``panama.models.shield``, docs/deployment.md for the measurement).
+        shield_distance_prior: ``<policy>_cs`` entries: weight of each move's change of the
+            distance to the goal next to the network's probability for it (0 = the network's
+            ranking alone; ``panama.models.shield``, docs/deployment.md for the measurement).
+        shield_tie_noise: ``<policy>_cs`` entries: uniform noise of this size added to each
+            move's key every step, so near-ties are broken at random as PIBT breaks them
+            (0 = deterministic; a deterministic ranking lets agents livelock in crowds).
         device: torch device of learned-policy rollouts.
         progress: show a tqdm progress bar over instances.
         save_paths: write ``paths.npz`` (every solution, reloadable with ``load_paths``).
@@ -137,6 +143,8 @@ class EvalConfig:
     rollout_batch: int = 16
     shield_stall_steps: int = STALL_STEPS
     shield_swap: bool = SWAP
+    shield_distance_prior: float = DISTANCE_PRIOR
+    shield_tie_noise: float = TIE_NOISE
     device: str = "cpu"
     progress: bool = True
     save_paths: bool = True
@@ -188,6 +196,8 @@ class EvalConfig:
         if self.scenario_limit is not None and self.scenario_limit < 1:
             raise ValueError(f"scenario_limit must be >= 1 or null, got {self.scenario_limit}")
         require_number("time_limit_s", self.time_limit_s, positive=True)
+        require_number("shield_distance_prior", self.shield_distance_prior, nonneg=True)
+        require_number("shield_tie_noise", self.shield_tie_noise, nonneg=True)
         self.resume = str(self.resume) if self.resume else None
 
     @property

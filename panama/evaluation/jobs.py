@@ -57,6 +57,9 @@ def job_digest(job: Job) -> str:
     settings = asdict(job.settings)
     if not settings["shield_swap"] or job.policy.kind != "shielded":
         del settings["shield_swap"]  # added later: older journals match where it changes nothing
+    for name in ("shield_distance_prior", "shield_tie_noise"):  # likewise
+        if not settings[name] or job.policy.kind != "shielded":
+            del settings[name]
     spec = {
         "policy": asdict(job.policy),
         "settings": settings,
@@ -89,6 +92,8 @@ def make_jobs(
             settings = Settings(
                 cfg.max_steps, float(cfg.time_limit_s), seed, network, cfg.wireless_seed,
                 cfg.device, cfg.shield_stall_steps, shield_swap=cfg.shield_swap,
+                shield_distance_prior=float(cfg.shield_distance_prior),
+                shield_tie_noise=float(cfg.shield_tie_noise),
             )
             for spec in policies:
                 chunks = (

@@ -142,7 +142,9 @@ def run_env_policy(
         env = instance_env(base, todo, dataclasses.replace(settings, max_steps=steps))
         shielded = spec.kind == "shielded"
         act = (
-            CSPIBTShield(policy, env, settings.shield_stall_steps, settings.shield_swap)
+            CSPIBTShield(policy, env, settings.shield_stall_steps, settings.shield_swap,
+                         settings.shield_distance_prior, settings.shield_tie_noise,
+                         seed=settings.seed)
             if shielded
             else policy
         )

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from panama.mapf.cs_pibt import STALL_STEPS, SWAP
+from panama.mapf.cs_pibt import DISTANCE_PRIOR, STALL_STEPS, SWAP, TIE_NOISE
 from panama.mapf.types import SavedSolution
 
 
@@ -51,6 +51,8 @@ class Settings:
     device: str = "cpu"
     shield_stall_steps: int = STALL_STEPS  # EvalConfig.shield_stall_steps
     shield_swap: bool = SWAP  # EvalConfig.shield_swap
+    shield_distance_prior: float = DISTANCE_PRIOR  # EvalConfig.shield_distance_prior
+    shield_tie_noise: float = TIE_NOISE  # EvalConfig.shield_tie_noise
 
 
 @dataclass

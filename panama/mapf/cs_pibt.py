@@ -47,6 +47,12 @@ STALL_STEPS = 2
 # 20x20 maps (20 % obstacles, 16 instances, 128 steps) the shipped policy's success at N = 64 rose
 # from 5/16 (published CS-PIBT) to 15/16, and braided 17x17 mazes' at N = 16 from 0/16 to 8/16.
 SWAP = True
+# The learned ranking's defaults in the shield (panama.models.shield), measured on held-out
+# generated instances (docs/deployment.md): each move's key is the network's probability minus
+# DISTANCE_PRIOR x its change of the distance to the goal, plus fresh uniform noise of size
+# TIE_NOISE (deterministic near-ties let agents livelock where PIBT's random ties do not).
+DISTANCE_PRIOR = 0.5
+TIE_NOISE = 0.5
 
 
 def check_ranking(cell: np.ndarray, ranked: np.ndarray, free: np.ndarray, width: int) -> None:
@@ -140,8 +146,10 @@ __getattr__ = lazy_attributes(
 
 
 __all__ = [
+    "DISTANCE_PRIOR",
     "STALL_STEPS",
     "SWAP",
+    "TIE_NOISE",
     "check_ranking",
     "cs_pibt_batch",
     "cs_pibt_grid",

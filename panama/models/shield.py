@@ -23,6 +23,17 @@ agent back and forth for ever. An agent whose distance to its goal has not reach
 minimum for ``stall_steps`` steps ranks its moves by that distance (Q-values break ties) until
 it does, which gives it PIBT's progress back while every other agent follows the network.
 
+``distance_prior`` (beyond the paper; 0 = the learned ranking alone, as published): each
+action's key is the network's probability for it (softmax of its outputs) minus
+``distance_prior`` times the step's change of the distance to the goal (-1, 0 or +1). With a
+prior in (0, 1) the network overrides a one-step difference in distance only where it is
+confident (its probabilities differ by more than the prior), e.g. to wait or step aside as the
+expert did; elsewhere the agent ranks its moves as PIBT does, which is what keeps every agent
+moving towards its goal in dense crowds. A prior above 1 makes the ranking PIBT's with the
+network breaking ties. ``tie_noise`` adds fresh uniform noise of that size to every key at
+every step (seeded by ``seed``): near-ties are then broken at random, as PIBT breaks its ties,
+where a deterministic ranking can send the same agents round the same loop for ever.
+
 ``swap`` (beyond the paper, on by default; False = CS-PIBT as published): PIBT+swap's technique
 on top of the ranking (:mod:`panama.mapf.cs_pibt`): an agent whose first preference is a step
 towards its goal onto an agent that must pass it head-on in a corridor steps away and pulls
@@ -41,8 +52,10 @@ import torch
 from panama import keys as K
 from panama.env.conflicts import bumped_targets
 from panama.mapf.cs_pibt import (
+    DISTANCE_PRIOR,
     STALL_STEPS,
     SWAP,
+    TIE_NOISE,
     cs_pibt_grid,
     initial_priority,
     update_priority,
@@ -60,19 +73,31 @@ class CSPIBTShield:
         stall_steps: steps without a new closest approach to its goal after which an agent
             ranks its moves by distance (0 = never: the published CS-PIBT).
         swap: add PIBT+swap's swap technique (False: the published CS-PIBT).
+        distance_prior: weight of the distance change in each action's key (0: the
+            network's ranking alone).
     """
 
     def __init__(
-        self, policy: Any, env: Any, stall_steps: int = STALL_STEPS, swap: bool = SWAP
+        self, policy: Any, env: Any, stall_steps: int = STALL_STEPS, swap: bool = SWAP,
+        distance_prior: float = DISTANCE_PRIOR, tie_noise: float = TIE_NOISE, seed: int = 0,
     ) -> None:
         if stall_steps < 0:
             raise ValueError(f"stall_steps must be >= 0, got {stall_steps}")
         if not isinstance(swap, bool):
             raise ValueError(f"swap must be True or False, got {swap!r}")
+        if isinstance(distance_prior, bool) or not isinstance(distance_prior, int | float) \
+                or not distance_prior >= 0:
+            raise ValueError(f"distance_prior must be a number >= 0, got {distance_prior!r}")
         self.policy = policy
         self.env = env
         self.stall_steps = int(stall_steps)
         self.swap = swap
+        self.distance_prior = float(distance_prior)
+        if isinstance(tie_noise, bool) or not isinstance(tie_noise, int | float) \
+                or not tie_noise >= 0:
+            raise ValueError(f"tie_noise must be a number >= 0, got {tie_noise!r}")
+        self.tie_noise = float(tie_noise)
+        self._rng = torch.Generator().manual_seed(int(seed))
         self._priority: np.ndarray | None = None  # (B, N) float64
         self._best: torch.Tensor | None = None  # (B, N) closest approach this episode
         self._stall: torch.Tensor | None = None  # (B, N) steps since it
@@ -117,11 +142,17 @@ class CSPIBTShield:
             [bumped_targets(state.cell, torch.full_like(state.cell, a), state.free, self.env.width)
              for a in range(q.shape[-1])], -1)  # (B, N, 5) flat target per action
         key = q
+        if self.distance_prior or self.tie_noise:  # probabilities: a scale the two can share
+            dist = torch.gather(state.paths[..., 0], -1, targets).float()  # (B, N, 5)
+            change = dist - state.d[..., None].float()  # -1, 0, +1 per action
+            key = torch.softmax(q, -1) - self.distance_prior * change
         if self.stall_steps:
             dist = torch.gather(state.paths[..., 0], -1, targets).float()  # (B, N, 5)
             spread = (q.amax(-1, keepdim=True) - q.amin(-1, keepdim=True)) + 1.0
             by_distance = -dist + (q - q.amin(-1, keepdim=True)) / spread  # ties: Q, in [0, 1)
-            key = torch.where(self._stalled(state)[..., None], by_distance, q)
+            key = torch.where(self._stalled(state)[..., None], by_distance, key)
+        if self.tie_noise:  # fresh each step: deterministic ties let PIBT livelock
+            key = key + self.tie_noise * torch.rand(key.shape, generator=self._rng)
         ranking = torch.argsort(key, dim=-1, descending=True, stable=True)  # (B, N, 5)
         ranked = torch.gather(targets, -1, ranking).cpu().numpy()
         cell = state.cell.cpu().numpy()
@@ -137,4 +168,4 @@ class CSPIBTShield:
         return td
 
 
-__all__ = ["STALL_STEPS", "SWAP", "CSPIBTShield"]
+__all__ = ["DISTANCE_PRIOR", "STALL_STEPS", "SWAP", "TIE_NOISE", "CSPIBTShield"]

@@ -131,13 +131,13 @@ def test_real_checkpoint_from_training_runs(tmp_path: Path):
         assert row.valid and row.steps <= SETTINGS.max_steps
 
 
-def test_shield_swap_reaches_the_shield(monkeypatch: pytest.MonkeyPatch):
-    seen: list[tuple[int, bool]] = []
+def test_shield_settings_reach_the_shield(monkeypatch: pytest.MonkeyPatch):
+    seen: list[tuple] = []
 
     class Spy(rollout_mod.CSPIBTShield):
-        def __init__(self, policy, env, stall_steps, swap):
-            seen.append((stall_steps, swap))
-            super().__init__(policy, env, stall_steps, swap)
+        def __init__(self, policy, env, stall_steps, swap, prior, noise, seed):
+            seen.append((stall_steps, swap, prior, noise, seed))
+            super().__init__(policy, env, stall_steps, swap, prior, noise, seed)
 
     def q_values(td):  # FollowPlan's action on top
         td = FollowPlan(8)(td)
@@ -149,14 +149,17 @@ def test_shield_swap_reaches_the_shield(monkeypatch: pytest.MonkeyPatch):
                         lambda path, device="cpu": (q_values, EnvConfig()))
     spec = PolicySpec("stand_in_cs", "shielded", "stand-in.pt")
     for swap in (False, True):
-        settings = Settings(max_steps=12, time_limit_s=1.0, seed=0, network=False,
-                            shield_stall_steps=3, shield_swap=swap)
+        settings = Settings(max_steps=12, time_limit_s=1.0, seed=4, network=False,
+                            shield_stall_steps=3, shield_swap=swap, shield_distance_prior=0.25,
+                            shield_tie_noise=0.125)
         outs = run_env_policy(spec, [A, B], settings)
-        assert not outs[0].error and seen[-1] == (3, swap)
-    jobs = [make_jobs(EvalConfig(shield_swap=swap, progress=False), [A],
-                      [spec, resolve_policy("pibt")]) for swap in (False, True)]
-    assert job_digest(jobs[0][0]) != job_digest(jobs[1][0])  # a resumed run never mixes the two
-    assert job_digest(jobs[0][1]) == job_digest(jobs[1][1])  # a planner ignores the shield
+        assert not outs[0].error and seen[-1] == (3, swap, 0.25, 0.125, 4)
+    for field, values in (("shield_swap", (False, True)), ("shield_distance_prior", (0.0, 0.5)),
+                          ("shield_tie_noise", (0.0, 0.5))):
+        jobs = [make_jobs(EvalConfig(**{field: value}, progress=False), [A],
+                          [spec, resolve_policy("pibt")]) for value in values]
+        assert job_digest(jobs[0][0]) != job_digest(jobs[1][0])  # a resume never mixes them
+        assert job_digest(jobs[0][1]) == job_digest(jobs[1][1])  # a planner ignores the shield
     assert EvalConfig(shield_swap="true").shield_swap is True
     with pytest.raises(ValueError, match="shield_swap"):
         EvalConfig(shield_swap="maybe")

@@ -64,7 +64,7 @@ def test_greedy_blocks_forever_and_the_shield_pushes_the_sitter_aside():
     raw = ascii_env(CORRIDOR, STARTS, GOALS, batch_size=[1], max_steps=40)
     assert _run(raw, TowardPlan(5), 30) is None  # agent 1 holds its goal, agent 0 waits
     env = ascii_env(CORRIDOR, STARTS, GOALS, batch_size=[1], max_steps=40)
-    shielded = CSPIBTShield(TowardPlan(5), env)
+    shielded = CSPIBTShield(TowardPlan(5), env, distance_prior=0.0, tie_noise=0.0)
     # t1: 0 -> (0,1). t2: 0 pushes 1 into the pocket (1,2) and takes (0,2). t3: 0 -> (0,3),
     # 1 follows it back onto its goal. t4: 0 reaches (0,4): done.
     assert _run(env, shielded, 30) == 4
@@ -90,7 +90,8 @@ LINE = """
 
 def _lone_agent(shield_steps: int, steps: int):
     env = ascii_env(LINE, [[0, 0]], [[0, 5]], batch_size=[1], max_steps=40)
-    shielded = CSPIBTShield(StayFirst(), env, stall_steps=shield_steps)
+    shielded = CSPIBTShield(StayFirst(), env, stall_steps=shield_steps, distance_prior=0.0,
+                            tie_noise=0.0)
     td = env.set_state([[0, 0]], [[0, 5]], tiebreak=[[0]])
     for t in range(steps):
         td = env.step(shielded(td))
@@ -171,7 +172,7 @@ def test_ranking_by_distance_makes_the_shield_pibt(name, swap):
     for seed in range(2):
         env = ascii_env(text, starts, goals, batch_size=[1], max_steps=30)
         ranking = PibtRanking(env, grid, starts, goals, seed, swap)
-        shielded = CSPIBTShield(ranking, env, swap=swap)
+        shielded = CSPIBTShield(ranking, env, swap=swap, distance_prior=0.0, tie_noise=0.0)
         td = env.set_state(starts, goals)
         cells = [env.state.cell[0].tolist()]
         for _ in range(30):
@@ -233,3 +234,54 @@ def test_swap_must_be_a_bool():
     env = ascii_env(LINE, [[0, 0]], [[0, 5]], batch_size=[1], max_steps=4)
     with pytest.raises(ValueError, match="swap"):
         CSPIBTShield(StayFirst(), env, swap="yes")
+
+
+class Prefers:
+    """Constant Q-values (logits) for every agent."""
+
+    def __init__(self, q: list[float]) -> None:
+        self.q = torch.tensor(q)
+
+    def __call__(self, td):
+        n = td.get(keys.VECTOR).shape[-2]
+        td.set(ACTION_VALUE, self.q.expand(1, n, 5).clone())
+        td.set(keys.ACTION, torch.zeros(1, n, dtype=torch.int64))
+        return td
+
+
+def _first_move(q: list[float], prior: float, noise: float = 0.0, seed: int = 0) -> tuple:
+    env = ascii_env(LINE, [[0, 0]], [[0, 5]], batch_size=[1], max_steps=4)
+    shield = CSPIBTShield(Prefers(q), env, stall_steps=0, distance_prior=prior,
+                          tie_noise=noise, seed=seed)
+    td = env.set_state([[0, 0]], [[0, 5]], tiebreak=[[0]])
+    env.step(shield(td))
+    return positions(env)[0]
+
+
+def test_the_distance_prior_lets_only_a_confident_network_override_a_step_towards_the_goal():
+    # softmax([2, 0, 0, 0, 0]) = (0.649, 0.088 x 4): stay leads right by 0.561
+    confident = [2.0, 0.0, 0.0, 0.0, 0.0]
+    assert _first_move(confident, 0.0) == (0, 0)  # the network alone: it waits
+    assert _first_move(confident, 0.5) == (0, 0)  # 0.649 > 0.088 + 0.5: still waits
+    assert _first_move(confident, 0.6) == (0, 1)  # 0.088 + 0.6 > 0.649: steps to its goal
+    # softmax([0.5, 0, 0, 0, 0]) = (0.292, 0.177 x 4): a gap of 0.115, less than the prior
+    assert _first_move([0.5, 0.0, 0.0, 0.0, 0.0], 0.5) == (0, 1)
+    assert _first_move(confident, 2.0) == (0, 1)  # a prior above 1: PIBT's ranking
+
+
+def test_tie_noise_breaks_near_ties_at_random_reproducibly_and_never_a_clear_choice():
+    tie = [0.0, 0.0, 0.0, 0.0, 0.0]  # on a line: up/down/left are blocked and mean stay
+    moves = {_first_move(tie, 0.0, noise=0.5, seed=s) for s in range(12)}
+    assert moves == {(0, 0), (0, 1)}  # both ways out of a tie are taken
+    assert all(_first_move(tie, 0.0, 0.5, s) == _first_move(tie, 0.0, 0.5, s) for s in range(4))
+    clear = [0.0, 0.0, 0.0, 0.0, 3.0]  # right: 0.83 against 0.04 each, a gap above the noise
+    assert {_first_move(clear, 0.0, noise=0.5, seed=s) for s in range(12)} == {(0, 1)}
+
+
+@pytest.mark.parametrize("kwargs", [{"distance_prior": -0.1}, {"tie_noise": True},
+                                    {"distance_prior": "0.5"}])
+def test_prior_and_noise_must_be_non_negative_numbers(kwargs):
+    env = ascii_env(LINE, [[0, 0]], [[0, 5]], batch_size=[1], max_steps=4)
+    name = next(iter(kwargs))
+    with pytest.raises(ValueError, match=f"{name} must be a number >= 0"):
+        CSPIBTShield(StayFirst(), env, **kwargs)
