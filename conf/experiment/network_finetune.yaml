@@ -8,7 +8,7 @@ defaults:
   - override /env: network
 
 name: panama-network-finetune
-init_from: panama
+init_from: panama_v1  # the six-stage policy (shipped as `panama` until the imitation recipe)
 env:
   reward:
     network_on_goal: false

@@ -9,7 +9,7 @@ defaults:
   - override /curriculum: scale
 
 name: panama-scale
-init_from: panama
+init_from: panama_v1  # the six-stage policy (shipped as `panama` until the imitation recipe)
 curriculum:
   start_stage: 6
 collector:
