@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from panama.training.run_summary import read_events, read_scalar, summarize
+from panama.training.run_summary import read_events, read_scalar, stage_rows
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -138,7 +138,7 @@ def main() -> None:
         "| best greedy (stage eval) | last | best greedy (held-out) | held-out at graduation |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for r in summarize(args.run_dir):
+    for r in stage_rows(args.run_dir):
         print(
             f"| {r['stage']} | {r['name']} | {OUTCOME[r['outcome']]} | "
             f"{r['agent_steps']:,} | {r['updates']:,} | {r['minutes']:.1f} | {r['evals']} | "

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from test_pretrained import _run_dir
 
-from panama.training.run_summary import summarize
+from panama.training.run_summary import stage_rows
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -35,8 +35,8 @@ def test_kept_run_summarizes_like_the_run_and_keeps_no_checkpoint(tmp_path: Path
     (scalars / "episode" / "length.csv").write_text("1,1\n")
     dest = tmp_path / "kept"
     written = _keep_module().keep(run, dest)
-    rows = summarize(dest)
-    assert repr(rows) == repr(summarize(run))  # repr: NaN (no held-out) equals NaN
+    rows = stage_rows(dest)
+    assert repr(rows) == repr(stage_rows(run))  # repr: NaN (no held-out) equals NaN
     assert (rows[1]["outcome"], rows[1]["updates"]) == ("budget", 40)  # from train/updates
     kept = {p.relative_to(dest).as_posix() for p in written}
     assert kept == {"config.yaml", "git_revision.txt", "events.jsonl",

@@ -61,7 +61,7 @@ def _value_at(rows: list[tuple[float, float]], step: float, default: float) -> f
     return before[-1] if before else default
 
 
-def summarize(run: Path) -> list[dict[str, Any]]:
+def stage_rows(run: Path) -> list[dict[str, Any]]:
     """One row per stage seen: agent-steps/minutes/learning steps until the stage ended, best
     and last greedy success, and how it ended (``outcome``): ``graduated``, ``budget`` (the
     run moved on when the stage's agent-step budget was spent: ``advance_on_budget``) or
@@ -108,4 +108,4 @@ def summarize(run: Path) -> list[dict[str, Any]]:
     return rows
 
 
-__all__ = ["read_events", "read_scalar", "summarize"]
+__all__ = ["read_events", "read_scalar", "stage_rows"]

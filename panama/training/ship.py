@@ -25,7 +25,7 @@ from panama.training.checkpoint import (
     load_checkpoint,
     save_atomic,
 )
-from panama.training.run_summary import summarize
+from panama.training.run_summary import stage_rows
 
 POLICY_KEYS = (FORMAT_MARKER_KEY, "format", "model_config", "env_config", "model")
 
@@ -81,7 +81,7 @@ def make_card(run: Path, checkpoint: Path, earlier: Path | None = None) -> dict[
     rounds = _rounds(run)
     if rounds:
         return _imitation_card(run, checkpoint, rounds)
-    stages = summarize(run)
+    stages = stage_rows(run)
     card: dict[str, Any] = {
         "source_checkpoint": checkpoint.name,
         "git_revision": _revision(run),
@@ -90,7 +90,7 @@ def make_card(run: Path, checkpoint: Path, earlier: Path | None = None) -> dict[
     }
     if earlier is not None:
         first = min((s["stage"] for s in stages), default=0)
-        before = [s | {"run": earlier.name} for s in summarize(earlier) if s["stage"] < first]
+        before = [s | {"run": earlier.name} for s in stage_rows(earlier) if s["stage"] < first]
         card["stages"] = before + [s | {"run": run.name} for s in stages]
         card["earlier"] = {"run": earlier.name, "git_revision": _revision(earlier),
                            "config": _text(earlier / "config.yaml")}
