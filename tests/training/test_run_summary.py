@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from panama.training.run_summary import read_events, read_scalar, summarize
+from panama.training.run_summary import read_events, read_scalar, stage_rows
 
 
 def test_a_rolled_back_branch_is_dropped(tmp_path: Path):
@@ -39,7 +39,7 @@ def test_a_stage_left_on_its_budget_ends_where_the_next_one_starts(tmp_path: Pat
     ]
     _write_run(tmp_path, events, updates="100,10\n300,30\n400,40\n500,50\n",
                evals="100,0.9\n300,0.5\n400,0.6\n500,0.7\n", stages="100,0\n300,1\n400,1\n500,2\n")
-    a, b, c = summarize(tmp_path)
+    a, b, c = stage_rows(tmp_path)
     assert (a["outcome"], a["agent_steps"], a["updates"]) == ("graduated", 100, 10)
     assert (b["outcome"], b["graduated"], b["agent_steps"], b["minutes"]) == ("budget", False, 300, 3.0)
     assert (b["updates"], b["best"], b["last"], b["evals"]) == (30, 0.6, 0.6, 2)
@@ -59,4 +59,4 @@ def test_resumed_clocks_restarted_or_carried_give_the_same_minutes(tmp_path: Pat
         folder = tmp_path / f"r{resumed_at:.0f}"
         _write_run(folder, run(resumed_at), "90,9\n", "90,0.5\n", "90,0\n")
         assert [e["wall_s"] for e in read_events(folder)] == [0.0, 120.0, 120.0, 180.0]
-        assert summarize(folder)[0]["minutes"] == 3.0
+        assert stage_rows(folder)[0]["minutes"] == 3.0

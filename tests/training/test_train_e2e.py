@@ -22,7 +22,7 @@ from panama.env import make_env
 from panama.training import Trainer, load_policy
 from panama.training.checkpoint import load_checkpoint
 from panama.training.curriculum import greedy_evaluation
-from panama.training.run_summary import summarize
+from panama.training.run_summary import stage_rows
 
 
 def run_train(tmp: Path, *overrides: str, timeout: int = 180) -> subprocess.CompletedProcess:
@@ -252,7 +252,7 @@ def test_a_stage_out_of_budget_moves_on_and_says_so(tmp_path: Path):
     assert spent["stage"] == 0 and spent["stage_agent_steps"] >= 512
     assert records[2]["agent_steps"] == spent["agent_steps"]  # stage 1 starts where 0 ended
     assert records[3]["reason"] == "budget" and state.stage == 1 and not state.graduations
-    rows = summarize(tmp_path / "run")
+    rows = stage_rows(tmp_path / "run")
     assert [r["outcome"] for r in rows] == ["budget", "open"]  # the last stage: the run ended
     assert rows[0]["agent_steps"] == spent["agent_steps"] and rows[0]["updates"] == spent["updates"]
     assert rows[1]["agent_steps"] == records[3]["agent_steps"] - spent["agent_steps"]
