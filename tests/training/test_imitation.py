@@ -160,8 +160,7 @@ def test_a_run_writes_rounds_and_resumes_without_redoing_a_finished_round(tmp_pa
     assert set(lines[1]["eval"]["empty-8-8-n3"]) >= {"raw_success", "shield_success"}
     _, env_cfg = load_policy(run / "round1.pt")
     assert env_cfg.observation_shape == BASE.observation_shape
-    assert torch.load(run / "state.pt", weights_only=False)["progress"] == {
-        "round": 3, "done": 0, "rng": None}
+    assert torch.load(run / "state.pt", weights_only=False)["progress"] == {"round": 3, "done": 0}
 
 
 def test_config_refuses_no_sources_and_unknown_planners():
@@ -188,3 +187,32 @@ def test_cli_runs_a_round_and_prints_where(tmp_path: Path):
     assert (tmp_path / "run" / "round0.pt").is_file()
     assert "1 round(s) done" in out.stdout + out.stderr
     load_policy(tmp_path / "run" / "round0.pt")
+
+
+def test_a_run_killed_mid_round_continues_from_its_last_checkpoint(tmp_path: Path, monkeypatch):
+    import panama.training.imitation.run as run_mod
+
+    real, calls = run_mod.fit, []
+
+    def dies_on_the_second_chunk(*args, **kwargs):
+        calls.append(args[4])  # updates of this chunk
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # as Ctrl-C or a kill would stop it
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(run_mod, "fit", dies_on_the_second_chunk)
+    run = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        run_imitation(_tiny_cfg(tmp_path, 1), run)
+    assert torch.load(run / "state.pt", weights_only=False)["progress"] == {"round": 0, "done": 4}
+    assert not (run / "round0.pt").exists()
+    steps = []
+
+    def counts(*args, **kwargs):
+        steps.append(args[4])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(run_mod, "fit", counts)
+    records = run_imitation(_tiny_cfg(tmp_path, 1), run)
+    assert [r["round"] for r in records] == [0] and (run / "round0.pt").is_file()
+    assert steps == [2]  # the 6 steps of the round less the 4 checkpointed before the kill

@@ -190,7 +190,7 @@ def run_imitation(cfg: ImitationConfig, run_dir: Path, bars: RunProgress | None 
     rounds_file = run_dir / ROUNDS
     records = [json.loads(x) for x in rounds_file.read_text().splitlines()] \
         if rounds_file.exists() else []
-    state = {"round": len(records), "done": 0, "rng": None}
+    state = {"round": len(records), "done": 0}
     if (run_dir / STATE).exists():
         saved = torch.load(run_dir / STATE, weights_only=False)
         qnet.load_state_dict(saved["model"])
@@ -236,7 +236,7 @@ def run_imitation(cfg: ImitationConfig, run_dir: Path, bars: RunProgress | None 
         records.append(record)
         with rounds_file.open("a") as f:
             f.write(json.dumps(record) + "\n")
-        state = {"round": r + 1, "done": 0, "rng": None}
+        state = {"round": r + 1, "done": 0}
         _save_state(run_dir, qnet, optimizer, state)
         log.info("round %d: %s", r, json.dumps(record))
     return records
