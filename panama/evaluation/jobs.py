@@ -9,11 +9,13 @@ produced nothing; :func:`job_digest` names a job by its content, for the journal
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -51,9 +53,31 @@ class JobResult:
     retry: bool = False
 
 
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str, mtime_ns: int, size: int) -> str:
+    return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:20]
+
+
+def weights_digest(spec: PolicySpec) -> str | None:
+    """Digest of the checkpoint file a learned policy runs (None for planners, or when the
+    file cannot be found: the run then fails on it with its own message). A policy name or
+    path is not its weights: a policy shipped again under the same name, or a checkpoint
+    overwritten by a later run, must not inherit the old results on resume."""
+    if spec.kind not in ("checkpoint", "shielded"):
+        return None
+    from panama.training.checkpoint import find_checkpoint
+
+    try:
+        file = find_checkpoint(spec.target)
+    except (FileNotFoundError, OSError):
+        return None
+    stat = file.stat()
+    return _file_digest(str(file.resolve()), stat.st_mtime_ns, stat.st_size)
+
+
 def job_digest(job: Job) -> str:
-    """What makes a job's result (policy, settings, instances), hashed: its name in the
-    journal, independent of its position in the job list."""
+    """What makes a job's result (policy and its weights, settings, instances), hashed: its
+    name in the journal, independent of its position in the job list."""
     settings = asdict(job.settings)
     if not settings["shield_swap"] or job.policy.kind != "shielded":
         del settings["shield_swap"]  # added later: older journals match where it changes nothing
@@ -69,6 +93,9 @@ def job_digest(job: Job) -> str:
             for i in job.instances
         ],
     }
+    weights = weights_digest(job.policy)
+    if weights is not None:  # planners keep the digests of older journals
+        spec["weights"] = weights
     return hashlib.sha1(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
 
 

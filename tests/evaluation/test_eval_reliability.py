@@ -11,11 +11,13 @@ import sys
 from pathlib import Path
 
 import pytest
+import torch
 from procs import kill_all, sigkill_leaves_none
 
 import panama.evaluation.runner as runner
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.instances import generated_instances, scenario_instances
+from panama.evaluation.jobs import job_digest
 from panama.evaluation.journal import Journal
 from panama.evaluation.policies import resolve_policies
 from panama.evaluation.reports import read_csv
@@ -183,3 +185,35 @@ def test_resume_composes_from_the_command_line():
     with initialize_config_module(config_module="panama.conf", version_base="1.3"):
         cfg = OmegaConf.to_object(compose(config_name="evaluate", overrides=["resume=runs/x"]))
     assert cfg.resume == "runs/x"
+
+
+def _policy_file(path: Path, seed: int) -> None:
+    from panama.env import EnvConfig
+    from panama.models import QNetConfig, build_qnet
+    from panama.training.checkpoint import model_payload
+
+    torch.manual_seed(seed)
+    env = EnvConfig(map="empty-8-8", num_agents=2, fov_radius=2)
+    qnet = build_qnet(QNetConfig(conv_channels=[4], conv_strides=[2]), env.observation_shape)
+    torch.save(model_payload(QNetConfig(conv_channels=[4], conv_strides=[2]), env)
+               | {"model": qnet.state_dict()}, path)
+
+
+def test_a_resume_never_reuses_the_results_of_other_weights_at_the_same_path(tmp_path: Path):
+    """A policy shipped again under its name, or a checkpoint a later run overwrote, is not
+    the policy the journal ran: its jobs get other names (planners keep theirs)."""
+    file = tmp_path / "policy.pt"
+    _policy_file(file, seed=0)
+    cfg = EvalConfig(**TINY)
+    instances = runner.build_instances(cfg)
+
+    def digests() -> list[str]:
+        policies = resolve_policies([str(file), f"{file}_cs", "pibt"])
+        return [job_digest(j) for j in make_jobs(cfg, instances, policies)[::2]]
+
+    before = digests()
+    assert digests() == before  # the same file: the same names
+    _policy_file(file, seed=1)
+    after = digests()
+    assert after[0] != before[0] and after[1] != before[1]  # learned, raw and shielded
+    assert after[2] == before[2]  # the planner's job is the same job
