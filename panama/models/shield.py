@@ -85,17 +85,14 @@ class CSPIBTShield:
             raise ValueError(f"stall_steps must be >= 0, got {stall_steps}")
         if not isinstance(swap, bool):
             raise ValueError(f"swap must be True or False, got {swap!r}")
-        if isinstance(distance_prior, bool) or not isinstance(distance_prior, int | float) \
-                or not distance_prior >= 0:
-            raise ValueError(f"distance_prior must be a number >= 0, got {distance_prior!r}")
+        for name, value in (("distance_prior", distance_prior), ("tie_noise", tie_noise)):
+            if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
+                raise ValueError(f"{name} must be a number >= 0, got {value!r}")
         self.policy = policy
         self.env = env
         self.stall_steps = int(stall_steps)
         self.swap = swap
         self.distance_prior = float(distance_prior)
-        if isinstance(tie_noise, bool) or not isinstance(tie_noise, int | float) \
-                or not tie_noise >= 0:
-            raise ValueError(f"tie_noise must be a number >= 0, got {tie_noise!r}")
         self.tie_noise = float(tie_noise)
         self._rng = torch.Generator().manual_seed(int(seed))
         self._priority: np.ndarray | None = None  # (B, N) float64
@@ -142,12 +139,12 @@ class CSPIBTShield:
             [bumped_targets(state.cell, torch.full_like(state.cell, a), state.free, self.env.width)
              for a in range(q.shape[-1])], -1)  # (B, N, 5) flat target per action
         key = q
-        if self.distance_prior or self.tie_noise:  # probabilities: a scale the two can share
+        if self.distance_prior or self.tie_noise or self.stall_steps:
             dist = torch.gather(state.paths[..., 0], -1, targets).float()  # (B, N, 5)
+        if self.distance_prior or self.tie_noise:  # probabilities: a scale the two can share
             change = dist - state.d[..., None].float()  # -1, 0, +1 per action
             key = torch.softmax(q, -1) - self.distance_prior * change
         if self.stall_steps:
-            dist = torch.gather(state.paths[..., 0], -1, targets).float()  # (B, N, 5)
             spread = (q.amax(-1, keepdim=True) - q.amin(-1, keepdim=True)) + 1.0
             by_distance = -dist + (q - q.amin(-1, keepdim=True)) / spread  # ties: Q, in [0, 1)
             key = torch.where(self._stalled(state)[..., None], by_distance, key)
