@@ -57,9 +57,20 @@ class OnnxPolicy:
         feeds = {"spatial": np.ascontiguousarray(spatial), "vector": np.ascontiguousarray(vector)}
         return self.session.run(["q_values"], feeds)[0]
 
-    def act(self, spatial: np.ndarray, vector: np.ndarray) -> np.ndarray:
-        """Greedy actions (B,) int64 (stay, up, down, left, right = 0..4)."""
-        return self.q_values(spatial, vector).argmax(-1).astype(np.int64)
+    def act(self, spatial: np.ndarray, vector: np.ndarray, temperature: float = 0.0,
+            rng: np.random.Generator | None = None) -> np.ndarray:
+        """Actions (B,) int64 (stay, up, down, left, right = 0..4): greedy with
+        ``temperature=0``, else drawn from softmax(Q / temperature) with ``rng`` (how the
+        ``panama_sample`` evaluation entries act; ``panama.models.sampling`` says why)."""
+        q = self.q_values(spatial, vector)
+        if temperature <= 0:
+            return q.argmax(-1).astype(np.int64)
+        rng = rng if rng is not None else np.random.default_rng()
+        z = q.astype(np.float64) / temperature
+        p = np.exp(z - z.max(-1, keepdims=True))
+        cum = np.cumsum(p / p.sum(-1, keepdims=True), -1)
+        u = rng.random((q.shape[0], 1))
+        return np.minimum((u > cum).sum(-1), q.shape[-1] - 1).astype(np.int64)
 
 
 __all__ = ["ACTIONS_KEY", "ENV_CONFIG_KEY", "OnnxPolicy"]

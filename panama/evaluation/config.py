@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from panama.evaluation.benchmark.config import BenchmarkConfig
+from panama.evaluation.types import SAMPLE_TEMPERATURE
 from panama.mapf.cs_pibt import DISTANCE_PRIOR, STALL_STEPS, SWAP, TIE_NOISE
 from panama.utils.ray_runtime import RayConfig
 from panama.utils.validate import (
@@ -107,6 +108,9 @@ class EvalConfig:
         shield_tie_noise: ``<policy>_cs`` entries: uniform noise of this size added to each
             move's key every step, so near-ties are broken at random as PIBT breaks them
             (0 = deterministic; a deterministic ranking lets agents livelock in crowds).
+        sample_temperature: ``<policy>_sample`` entries: every agent draws its action from
+            softmax(Q / T) each step instead of taking the argmax (> 0; the raw policy, no
+            shield; ``panama.models.sampling``, docs/deployment.md for the measurement).
         device: torch device of learned-policy rollouts.
         progress: show a tqdm progress bar over instances.
         save_paths: write ``paths.npz`` (every solution, reloadable with ``load_paths``).
@@ -145,6 +149,7 @@ class EvalConfig:
     shield_swap: bool = SWAP
     shield_distance_prior: float = DISTANCE_PRIOR
     shield_tie_noise: float = TIE_NOISE
+    sample_temperature: float = SAMPLE_TEMPERATURE
     device: str = "cpu"
     progress: bool = True
     save_paths: bool = True
@@ -198,6 +203,7 @@ class EvalConfig:
         require_number("time_limit_s", self.time_limit_s, positive=True)
         require_number("shield_distance_prior", self.shield_distance_prior, nonneg=True)
         require_number("shield_tie_noise", self.shield_tie_noise, nonneg=True)
+        require_number("sample_temperature", self.sample_temperature, positive=True)
         self.resume = str(self.resume) if self.resume else None
 
     @property

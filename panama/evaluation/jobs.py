@@ -63,7 +63,7 @@ def weights_digest(spec: PolicySpec) -> str | None:
     file cannot be found: the run then fails on it with its own message). A policy name or
     path is not its weights: a policy shipped again under the same name, or a checkpoint
     overwritten by a later run, must not inherit the old results on resume."""
-    if spec.kind not in ("checkpoint", "shielded"):
+    if not spec.learned:
         return None
     from panama.training.checkpoint import find_checkpoint
 
@@ -84,6 +84,8 @@ def job_digest(job: Job) -> str:
     for name in ("shield_distance_prior", "shield_tie_noise"):  # likewise
         if not settings[name] or job.policy.kind != "shielded":
             del settings[name]
+    if job.policy.kind != "sampled":  # only sampled entries depend on it
+        del settings["sample_temperature"]
     spec = {
         "policy": asdict(job.policy),
         "settings": settings,
@@ -121,6 +123,7 @@ def make_jobs(
                 cfg.device, cfg.shield_stall_steps, shield_swap=cfg.shield_swap,
                 shield_distance_prior=float(cfg.shield_distance_prior),
                 shield_tie_noise=float(cfg.shield_tie_noise),
+                sample_temperature=float(cfg.sample_temperature),
             )
             for spec in policies:
                 chunks = (

@@ -2,7 +2,9 @@
 
 A shipped policy's name (``panama``, ``panama_net``: see :mod:`panama.pretrained`) or a
 checkpoint may carry the suffix ``_cs`` (``panama_cs``, ``runs/x/last.pt_cs``): the same
-network with its joint moves settled by CS-PIBT (:mod:`panama.models.shield`).
+network with its joint moves settled by CS-PIBT (:mod:`panama.models.shield`); or ``_sample``
+(``panama_sample``): the same network, raw, every agent drawing its action from
+softmax(Q / ``sample_temperature``) instead of taking the argmax (:mod:`panama.models.sampling`).
 
 Each kind has a runner with the same signature, ``run(policy, instances, settings) ->
 list[Outcome]``, registered in ``POLICY_RUNNERS`` (planners run one instance at a time; env-based
@@ -31,6 +33,8 @@ RANDOM = "random"
 CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt")
 CHECKPOINT_IN_RUN_DIR = "last.pt"  # a training run dir names its latest checkpoint so
 SHIELD_SUFFIX = "_cs"  # CS-PIBT over the network's action ranking
+SAMPLE_SUFFIX = "_sample"  # actions drawn from softmax(Q / T)
+SUFFIX_KINDS = {SHIELD_SUFFIX: "shielded", SAMPLE_SUFFIX: "sampled"}
 
 
 def _checkpoint_name(path: Path) -> str:
@@ -49,13 +53,14 @@ def resolve_policy(entry: str) -> PolicySpec:
         return PolicySpec(entry, "planner", entry)
     if pretrained.is_pretrained(entry):
         return PolicySpec(entry, "checkpoint", str(pretrained.weights_path(entry)))
-    if entry.endswith(SHIELD_SUFFIX) and len(entry) > len(SHIELD_SUFFIX):
-        try:
-            base = resolve_policy(entry.removesuffix(SHIELD_SUFFIX))
-        except ValueError:
-            base = None
-        if base is not None and base.kind == "checkpoint":
-            return PolicySpec(base.name + SHIELD_SUFFIX, "shielded", base.target)
+    for suffix, kind in SUFFIX_KINDS.items():
+        if entry.endswith(suffix) and len(entry) > len(suffix):
+            try:
+                base = resolve_policy(entry.removesuffix(suffix))
+            except ValueError:
+                base = None
+            if base is not None and base.kind == "checkpoint":
+                return PolicySpec(base.name + suffix, kind, base.target)
     path = Path(entry).expanduser()
     if path.is_dir() and (path / CHECKPOINT_IN_RUN_DIR).is_file():  # a training run dir
         return PolicySpec(path.resolve().name, "checkpoint", str(path.resolve()))
@@ -67,7 +72,7 @@ def resolve_policy(entry: str) -> PolicySpec:
     known = ", ".join([*available_planners(), RANDOM, *shipped])
     raise ValueError(
         f"unknown policy {entry!r}: expected one of {known}, or a checkpoint path (optionally "
-        f"with {SHIELD_SUFFIX!r} appended)"
+        f"with {' or '.join(map(repr, SUFFIX_KINDS))} appended)"
     )
 
 
@@ -147,11 +152,14 @@ POLICY_RUNNERS: dict[str, PolicyRunner] = {
     "random": _run_env_policy,
     "checkpoint": _run_env_policy,
     "shielded": _run_env_policy,
+    "sampled": _run_env_policy,
 }
 
 __all__ = [
     "POLICY_RUNNERS",
     "RANDOM",
+    "SAMPLE_SUFFIX",
+    "SHIELD_SUFFIX",
     "resolve_policies",
     "resolve_policy",
     "run_planner",

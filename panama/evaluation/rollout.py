@@ -23,6 +23,7 @@ from panama import keys
 from panama.env import EnvConfig, FixedInstances, PanamaEnv
 from panama.evaluation.instances import Instance
 from panama.evaluation.types import Outcome, PolicySpec, Settings
+from panama.models.sampling import SampledPolicy
 from panama.models.shield import CSPIBTShield
 from panama.utils.warmup import warm_up
 
@@ -128,9 +129,9 @@ def rollout(
 def run_env_policy(
     spec: PolicySpec, instances: Sequence[Instance], settings: Settings
 ) -> list[Outcome]:
-    """Roll out ``spec`` (``random``, a checkpoint, a shielded checkpoint) on a batch of
+    """Roll out ``spec`` (``random``, a checkpoint greedy, shielded or sampled) on a batch of
     same-map, same-N instances."""
-    learned = spec.kind in ("checkpoint", "shielded")
+    learned = spec.learned
     if learned:
         net, base = load_policy_checkpoint(spec.target, settings.device)
     else:
@@ -140,14 +141,13 @@ def run_env_policy(
         # a fresh random policy each time: a warm-up draws none of the run's numbers
         policy = net if learned else RandomPolicy(settings.seed)
         env = instance_env(base, todo, dataclasses.replace(settings, max_steps=steps))
-        shielded = spec.kind == "shielded"
-        act = (
-            CSPIBTShield(policy, env, settings.shield_stall_steps, settings.shield_swap,
-                         settings.shield_distance_prior, settings.shield_tie_noise,
-                         seed=settings.seed)
-            if shielded
-            else policy
-        )
+        act: Policy = policy
+        if spec.kind == "shielded":
+            act = CSPIBTShield(policy, env, settings.shield_stall_steps, settings.shield_swap,
+                               settings.shield_distance_prior, settings.shield_tie_noise,
+                               seed=settings.seed)
+        elif spec.kind == "sampled":
+            act = SampledPolicy(policy, settings.sample_temperature, seed=settings.seed)
         return rollout(env, act, todo, settings.seed)
 
     try:

@@ -193,7 +193,7 @@ def check_policies(policies: Sequence[PolicySpec], device: str = "cpu") -> None:
     """Load every checkpoint policy once, before the first job: a bad file ends the run here,
     with its name, instead of failing its jobs after hours of others."""
     for spec in policies:
-        if spec.kind not in ("checkpoint", "shielded"):
+        if not spec.learned:
             continue
         from panama.evaluation.rollout import load_policy_checkpoint  # torch only when needed
 

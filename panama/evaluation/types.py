@@ -17,6 +17,12 @@ import numpy as np
 from panama.mapf.cs_pibt import DISTANCE_PRIOR, STALL_STEPS, SWAP, TIE_NOISE
 from panama.mapf.types import SavedSolution
 
+# ``<policy>_sample`` entries draw each action from softmax(Q / T) (panama.models.sampling);
+# T chosen on held-out generated instances (docs/deployment.md).
+SAMPLE_TEMPERATURE = 1.5
+# PolicySpec kinds that run a network: a checkpoint greedy, shielded or sampled
+LEARNED_KINDS = ("checkpoint", "shielded", "sampled")
+
 
 @dataclass(frozen=True)
 class PolicySpec:
@@ -38,6 +44,11 @@ class PolicySpec:
         """Env-based policies roll out several instances per env."""
         return self.kind != "planner"
 
+    @property
+    def learned(self) -> bool:
+        """Runs a network (a checkpoint, however it acts)."""
+        return self.kind in LEARNED_KINDS
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -53,6 +64,7 @@ class Settings:
     shield_swap: bool = SWAP  # EvalConfig.shield_swap
     shield_distance_prior: float = DISTANCE_PRIOR  # EvalConfig.shield_distance_prior
     shield_tie_noise: float = TIE_NOISE  # EvalConfig.shield_tie_noise
+    sample_temperature: float = SAMPLE_TEMPERATURE  # EvalConfig.sample_temperature
 
 
 @dataclass
@@ -138,4 +150,5 @@ class EvalRun:
         return [r for r in self.rows if not r.valid]
 
 
-__all__ = ["EvalRun", "LinkStats", "Outcome", "PolicySpec", "ResultRow", "Settings"]
+__all__ = ["LEARNED_KINDS", "SAMPLE_TEMPERATURE", "EvalRun", "LinkStats", "Outcome", "PolicySpec", "ResultRow",
+           "Settings"]

@@ -13,6 +13,7 @@ from panama.models.policy import (
     make_qvalue_policy,
 )
 from panama.models.qnet import DualStreamQNet, QNetConfig
+from panama.models.sampling import SampledPolicy, sample_actions
 
 __all__ = [
     "ACTION_VALUE",
@@ -21,7 +22,9 @@ __all__ = [
     "DualStreamQNet",
     "ObservationShape",
     "QNetConfig",
+    "SampledPolicy",
     "build_qnet",
     "make_exploration",
     "make_qvalue_policy",
+    "sample_actions",
 ]

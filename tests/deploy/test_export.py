@@ -54,6 +54,12 @@ def test_exported_policy_matches_torch_on_recorded_observations(tmp_path: Path):
     np.testing.assert_array_equal(runner.act(s.numpy(), v.numpy()), torch_action)
     single = runner.act(s[0].numpy(), v[0].numpy())  # one robot, unbatched observation
     np.testing.assert_array_equal(single, torch_action[:1])
+    cold = runner.act(s.numpy(), v.numpy(), temperature=1e-6, rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(cold, torch_action)
+    drawn = [runner.act(s.numpy(), v.numpy(), 1.0, np.random.default_rng(k)) for k in (0, 0, 1)]
+    np.testing.assert_array_equal(drawn[0], drawn[1])  # the rng replays the draws
+    assert drawn[0].shape == (90,) and set(np.unique(drawn[0])) <= set(range(5))
+    assert not np.array_equal(drawn[0], drawn[2])
     assert runner.env_config["num_agents"] == 6 and runner.env_config["fov_radius"] == 4
     assert runner.actions == ["stay", "up", "down", "left", "right"]
     with pytest.raises(ValueError, match="expects"):

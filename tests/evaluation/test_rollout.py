@@ -163,3 +163,42 @@ def test_shield_settings_reach_the_shield(monkeypatch: pytest.MonkeyPatch):
     assert EvalConfig(shield_swap="true").shield_swap is True
     with pytest.raises(ValueError, match="shield_swap"):
         EvalConfig(shield_swap="maybe")
+
+
+def test_sampled_entries_draw_with_the_settings_temperature(monkeypatch: pytest.MonkeyPatch):
+    seen: list[tuple[float, int]] = []
+
+    class Spy(rollout_mod.SampledPolicy):
+        def __init__(self, policy, temperature, seed):
+            seen.append((temperature, seed))
+            super().__init__(policy, temperature, seed=seed)
+
+    def q_values(td):  # FollowPlan's action strongly on top
+        td = FollowPlan(8)(td)
+        td.set(ACTION_VALUE, 50.0 * torch.nn.functional.one_hot(td.get(keys.ACTION), 5))
+        return td
+
+    monkeypatch.setattr(rollout_mod, "SampledPolicy", Spy)
+    monkeypatch.setattr(rollout_mod, "load_policy_checkpoint",
+                        lambda path, device="cpu": (q_values, EnvConfig()))
+    spec = PolicySpec("stand_in_sample", "sampled", "stand-in.pt")
+    settings = Settings(max_steps=12, time_limit_s=1.0, seed=4, network=False,
+                        sample_temperature=0.5)
+    outs = run_env_policy(spec, [A, B], settings)
+    assert seen[-1] == (0.5, 4)
+    # Q gaps of 50 at T = 0.5: the draws are the plan's moves, so the makespans are the distances
+    assert [len(o.paths) - 1 for o in outs] == [5, 2]
+    jobs = [make_jobs(EvalConfig(sample_temperature=t, progress=False), [A],
+                      [spec, resolve_policy("pibt")]) for t in (1.0, 2.0)]
+    assert job_digest(jobs[0][0]) != job_digest(jobs[1][0])
+    assert job_digest(jobs[0][1]) == job_digest(jobs[1][1])  # a planner ignores it
+    with pytest.raises(ValueError, match="sample_temperature"):
+        EvalConfig(sample_temperature=0.0)
+
+
+def test_sample_suffix_names_a_sampled_checkpoint():
+    spec = resolve_policy("panama_sample")
+    assert (spec.name, spec.kind) == ("panama_sample", "sampled") and spec.learned
+    assert resolve_policy("panama").target == spec.target
+    with pytest.raises(ValueError, match="_sample"):
+        resolve_policy("pibt_sample")  # a planner has no action distribution
