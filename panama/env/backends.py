@@ -99,7 +99,7 @@ class TorchBackend:
         t = s.t + 1
         events = StepEvents(first_arrival=on_goal & ~s.reached, on_goal=on_goal, blocked=blocked,
                             path_conflict=conflict, dist_before=s.d, dist_after=d_new,
-                            sinr_after=None if link is None else link[0])
+                            sinr_after=None if link is None else link.exposed)
         terms, total = reward_fn(events, weights)
         s.arrival = torch.where(on_goal & ~s.on_goal, t.unsqueeze(-1), s.arrival)
         s.reached = s.reached | on_goal
@@ -134,27 +134,31 @@ class CompiledBackend:
     def step(self, state: EnvState, action: torch.Tensor, reward_fn: RewardFunction,
              weights: RewardWeights) -> StepResult:
         s, obs = state, self.observer
-        new_cell, d_new, plan, rank, on_goal, blocked, conflict = kernels.move_phase(
+        moved = kernels.move_phase(
             s.cell, action.contiguous(), s.rank, s.goal, s.map_id, self.moves, s.paths, s.plan,
             s.tiebreak, obs.dynamic, obs.pad_index, obs.m, obs.exact_by_rank, self._views)
+        conflict = moved.path_conflict
         if not obs.exact_by_rank:
-            conflict = path_conflict(s.cell, new_cell, s.plan[..., : obs.m], s.rank, obs.w,
+            conflict = path_conflict(s.cell, moved.cell, s.plan[..., : obs.m], s.rank, obs.w,
                                      obs.comm_range)
-        link = link_values(self.links, s.map_id, new_cell)
-        sinr = None if link is None else link[0]
+        link = link_values(self.links, s.map_id, moved.cell)
+        sinr = None if link is None else link.exposed
         # exact type: a subclass may change the terms
         fused = weights if type(reward_fn) is ShapedReward else None
-        first, s.reached, s.arrival, t, s.collisions, s.path_conflicts, all_terms, total = (
-            kernels.bookkeeping(on_goal, s.on_goal, s.reached, s.arrival, s.t, s.collisions,
-                                s.path_conflicts, blocked, conflict, s.d, d_new, sinr, fused))
-        events = StepEvents(first_arrival=first, on_goal=on_goal, blocked=blocked,
-                            path_conflict=conflict, dist_before=s.d, dist_after=d_new,
-                            sinr_after=sinr)
-        if all_terms is None or total is None:
+        kept = kernels.bookkeeping(moved.on_goal, s.on_goal, s.reached, s.arrival, s.t,
+                                   s.collisions, s.path_conflicts, moved.blocked, conflict, s.d,
+                                   moved.dist, sinr, fused)
+        events = StepEvents(first_arrival=kept.first_arrival, on_goal=moved.on_goal,
+                            blocked=moved.blocked, path_conflict=conflict, dist_before=s.d,
+                            dist_after=moved.dist, sinr_after=sinr)
+        if kept.terms is None or kept.total is None:
             terms, total = reward_fn(events, weights)
         else:
-            terms = dict(zip(reward_fn.term_names, all_terms.unbind(0), strict=True))
-        s.cell, s.d, s.on_goal, s.rank, s.plan, s.t = new_cell, d_new, on_goal, rank, plan, t
+            terms, total = kept.terms, kept.total
+        s.reached, s.arrival, s.t = kept.reached, kept.arrival, kept.t
+        s.collisions, s.path_conflicts = kept.collisions, kept.path_conflicts
+        s.cell, s.d, s.on_goal, s.rank, s.plan = (moved.cell, moved.dist, moved.on_goal,
+                                                  moved.rank, moved.plan)
         return StepResult(events, terms, total, link)
 
     def vector(self, state: EnvState) -> torch.Tensor:

@@ -348,7 +348,7 @@ class PanamaEnv(EnvBase):
                                 self.num_agents, tuple(self.batch_size))
         result = self.step_backend.step(s, action, self.reward_fn, self._weights)
         if result.link is not None:
-            sinr_db, blackout = result.link[1], result.link[3]  # (B, N)
+            sinr_db, blackout = result.link.sinr_db, result.link.blackout  # (B, N)
             s.sinr_sum = s.sinr_sum + sinr_db.sum(-1, dtype=torch.float64)
             s.sinr_min = torch.minimum(s.sinr_min, sinr_db.amin(-1))
             s.blackout_steps = s.blackout_steps + blackout.sum(-1)

@@ -19,19 +19,28 @@ Three kernels:
     reward (ShapedReward) every term and their sum in the same pass.
   vector_features: the (3 + 2k) vector observation.
 The observation window gather is not here: torch's index_select already runs at memory speed.
+The kernels work on arrays; their wrappers hand back named results (:class:`MovePhase`,
+:class:`Bookkeeping`, the reward terms by name), so no caller depends on an order.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numba
 import numpy as np
 import torch
 
+from panama import keys
 from panama.env.priority import ON_GOAL_OFFSET
 from panama.env.reward import RewardWeights
-from panama.keys import REWARD_TERM_NAMES
 
 _UNKNOWN, _MOVES, _BLOCKED = 0, 1, 2
+# rows of the bookkeeping kernel's (6, B, N) terms array, in REWARD_TERM_NAMES order
+_GOAL, _TIME, _COLLISION, _PBRS, _PATH_CONFLICT, _NETWORK = (
+    keys.REWARD_TERM_NAMES.index(name) for name in (
+        keys.TERM_GOAL, keys.TERM_TIME, keys.TERM_COLLISION, keys.TERM_PBRS,
+        keys.TERM_PATH_CONFLICT, keys.TERM_NETWORK))
 
 
 @numba.njit(cache=True, boundscheck=False, nogil=True)
@@ -197,17 +206,58 @@ def _bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, path_con
             t4 = w_conf if conflict[b, i] else zero
             paid = network and (network_on_goal or not g)
             t5 = sinr[b, i] * w_net_neg + w_net if paid else zero
-            terms[0, b, i], terms[1, b, i], terms[2, b, i] = t0, w_time, t2
-            terms[3, b, i], terms[4, b, i], terms[5, b, i] = t3, t4, t5
+            terms[_GOAL, b, i], terms[_TIME, b, i], terms[_COLLISION, b, i] = t0, w_time, t2
+            terms[_PBRS, b, i], terms[_PATH_CONFLICT, b, i], terms[_NETWORK, b, i] = t3, t4, t5
             total[b, i] = t0 + w_time + t2 + t3 + t4 + t5
         collisions_out[b], path_conflicts_out[b] = coll, conf
 
 
 _NO_SINR = np.zeros((0, 0), np.float32)
-_T = torch.Tensor
-# first, reached, arrival, t, collisions, path_conflicts, then terms and total (or None, None)
-Bookkeeping = tuple[_T, _T, _T, _T, _T, _T, _T | None, _T | None]
-_NO_WEIGHTS = RewardWeights(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+
+
+class Bookkeeping(NamedTuple):
+    """One step's arrivals and counters and, when the kernel paid it, the default reward.
+
+    Attributes:
+        first_arrival, reached: (B, N) bool.
+        arrival: (B, N) int64 step of the latest arrival.
+        t, collisions, path_conflicts: (B,) int64 episode counters after the step.
+        terms: {name: (B, N) float32} the ShapedReward terms in REWARD_TERM_NAMES order, or
+            None without weights.
+        total: (B, N) float32 their sum, or None without weights.
+    """
+
+    first_arrival: torch.Tensor
+    reached: torch.Tensor
+    arrival: torch.Tensor
+    t: torch.Tensor
+    collisions: torch.Tensor
+    path_conflicts: torch.Tensor
+    terms: dict[str, torch.Tensor] | None
+    total: torch.Tensor | None
+
+
+class MovePhase(NamedTuple):
+    """The agents after the move phase of one step.
+
+    Attributes:
+        cell, dist, rank: (B, N) int64 new cells, distances to the goals and priorities.
+        plan: (B, N, K) int64 planned cells from the new cells.
+        on_goal, blocked, path_conflict: (B, N) bool.
+    """
+
+    cell: torch.Tensor
+    dist: torch.Tensor
+    plan: torch.Tensor
+    rank: torch.Tensor
+    on_goal: torch.Tensor
+    blocked: torch.Tensor
+    path_conflict: torch.Tensor
+
+
+# passed to the kernel when it pays no reward (it then reads no weight)
+_NO_WEIGHTS = RewardWeights(goal=0.0, time=0.0, collision=0.0, pbrs_beta=0.0, gamma=1.0,
+                            path_conflict=0.0, network=0.0)
 
 
 def bookkeeping(on_goal: torch.Tensor, on_goal_old: torch.Tensor, reached: torch.Tensor,
@@ -226,16 +276,14 @@ def bookkeeping(on_goal: torch.Tensor, on_goal_old: torch.Tensor, reached: torch
         cells, or None with the network off; ``weights`` or None (no reward).
 
     Returns:
-        first_arrival, reached (B, N) bool, arrival (B, N) int64, t, collisions, path_conflicts
-        (B,) int64; terms (6, B, N) float32 in REWARD_TERM_NAMES order and total (B, N)
-        float32, or two None without ``weights``.
+        The new counters, and the terms and total given ``weights`` (see :class:`Bookkeeping`).
     """
     b, n = on_goal.shape
     flags = torch.empty(2, b, n, dtype=torch.bool)  # first arrival, reached
     arrival_out = torch.empty(b, n, dtype=torch.int64)
     counters = torch.empty(3, b, dtype=torch.int64)
     rows = 0 if weights is None else b
-    terms = torch.empty(len(REWARD_TERM_NAMES), rows, n)
+    terms = torch.empty(len(keys.REWARD_TERM_NAMES), rows, n)
     total = torch.empty(rows, n)
     w = _NO_WEIGHTS if weights is None else weights
     f, c = flags.numpy(), counters.numpy()
@@ -248,9 +296,11 @@ def bookkeeping(on_goal: torch.Tensor, on_goal_old: torch.Tensor, reached: torch
                  total.numpy(), f[0], f[1], arrival_out.numpy(), c[0], c[1], c[2])
     first, reached_out = flags.unbind(0)
     t_new, coll, conf = counters.unbind(0)
-    if weights is None:
-        return first, reached_out, arrival_out, t_new, coll, conf, None, None
-    return first, reached_out, arrival_out, t_new, coll, conf, terms, total
+    paid = weights is not None
+    named = dict(zip(keys.REWARD_TERM_NAMES, terms.unbind(0), strict=True)) if paid else None
+    return Bookkeeping(first_arrival=first, reached=reached_out, arrival=arrival_out, t=t_new,
+                       collisions=coll, path_conflicts=conf, terms=named,
+                       total=total if paid else None)
 
 
 class NumpyViews:
@@ -292,7 +342,7 @@ def vector_features(cell: torch.Tensor, goal: torch.Tensor, on_goal: torch.Tenso
 def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goal: torch.Tensor,
                map_id: torch.Tensor, moves: torch.Tensor, paths: torch.Tensor, plan: torch.Tensor,
                tiebreak: torch.Tensor, dynamic: torch.Tensor, pad_index: torch.Tensor, m: int,
-               intentions: bool, views: NumpyViews) -> tuple[torch.Tensor, ...]:
+               intentions: bool, views: NumpyViews) -> MovePhase:
     """Run the kernel on CPU tensors; ``dynamic`` (B, 2, Hp, Wp) is patched in place.
 
     Args:
@@ -305,7 +355,7 @@ def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goa
         views: the caller's cache of numpy views of the long-lived tables.
 
     Returns:
-        new cell, distance, plan (B, N, K), rank (int64); on_goal, blocked, path conflict (bool).
+        The agents after the move (see :class:`MovePhase`).
     """
     b, n = cell.shape
     hw, k = paths.shape[2], paths.shape[3] - 1
@@ -321,8 +371,9 @@ def move_phase(cell: torch.Tensor, action: torch.Tensor, rank: torch.Tensor, goa
                 f[0], f[1], f[2])
     new_cell, d, new_rank = ints.unbind(0)
     on_goal, blocked, conflict = flags.unbind(0)
-    out = (new_cell, d, plan_out, new_rank, on_goal, blocked, conflict)
-    return out
+    return MovePhase(cell=new_cell, dist=d, plan=plan_out, rank=new_rank, on_goal=on_goal,
+                     blocked=blocked, path_conflict=conflict)
 
 
-__all__ = ["NumpyViews", "bookkeeping", "move_phase", "vector_features"]
+__all__ = ["Bookkeeping", "MovePhase", "NumpyViews", "bookkeeping", "move_phase",
+           "vector_features"]

@@ -17,7 +17,7 @@ import torch
 from torchrl.data import Categorical, Composite, Unbounded
 
 from panama import keys
-from panama.env.types import EnvState
+from panama.env.types import EnvState, LinkValues
 
 L = keys.leaf
 PRIORITY, ON_GOAL, COLLIDED, PATH_CONFLICT = (
@@ -57,14 +57,14 @@ def info_spec(batch_shape: torch.Size, n: int, network: bool,
 
 
 def info_values(state: EnvState, blocked: torch.Tensor, conflict: torch.Tensor,
-                link: tuple[torch.Tensor, ...] | None) -> dict[str, torch.Tensor]:
+                link: LinkValues | None) -> dict[str, torch.Tensor]:
     """(B, N) values of every info leaf: the state's ranks and goal flags, the step's blocked
-    and path-conflict flags, and (network on) the link values (exposed SINR, SINR dB, rate,
-    blackout) at the agents' cells."""
+    and path-conflict flags, and (network on) the SINR dB, rate and blackout at the agents'
+    cells."""
     out = {PRIORITY: state.rank, ON_GOAL: state.on_goal, COLLIDED: blocked,
            PATH_CONFLICT: conflict}
     if link is not None:
-        out.update({SINR_DB: link[1], RATE: link[2], BLACKOUT: link[3]})
+        out.update({SINR_DB: link.sinr_db, RATE: link.rate_bps, BLACKOUT: link.blackout})
     return out
 
 

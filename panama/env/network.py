@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import torch
 
+from panama.env.types import LinkValues
 from panama.maps import GridMap
 from panama.utils.cache import LRUCache, one_entry
 
@@ -37,9 +38,6 @@ class LinkTables:
     sinr_db: torch.Tensor
     rate_bps: torch.Tensor
     blackout: torch.Tensor
-
-    def __iter__(self):
-        return iter((self.exposed, self.sinr_db, self.rate_bps, self.blackout))
 
 
 def default_builder(wireless: Any | None) -> NetworkBuilder:
@@ -86,15 +84,20 @@ def link_tables(pool: list[GridMap], seed: int, builder: NetworkBuilder,
 
 
 def link_values(links: LinkTables | None, map_id: torch.Tensor,
-                cell: torch.Tensor) -> tuple[torch.Tensor, ...] | None:
-    """The link tables read at the agents' cells: (B, N) exposed SINR in [0, 1], SINR dB, rate
-    and blackout, or None without tables (network off). map_id (B,), cell (B, N) int64."""
+                cell: torch.Tensor) -> LinkValues | None:
+    """The link tables read at the agents' cells, or None without tables (network off).
+    map_id (B,), cell (B, N) int64."""
     if links is None:
         return None
     cells = links.exposed.shape[1] * links.exposed.shape[2]
     flat = map_id.unsqueeze(-1) * cells + cell  # (B, N)
-    return tuple(torch.index_select(t.view(-1), 0, flat.view(-1)).view(flat.shape)
-                 for t in links)
+    index = flat.view(-1)
+
+    def at(table: torch.Tensor) -> torch.Tensor:  # (P, ...) -> (B, N)
+        return torch.index_select(table.view(-1), 0, index).view(flat.shape)
+
+    return LinkValues(exposed=at(links.exposed), sinr_db=at(links.sinr_db),
+                      rate_bps=at(links.rate_bps), blackout=at(links.blackout))
 
 
 __all__ = ["LinkTables", "NetworkBuilder", "default_builder", "link_tables", "link_values"]

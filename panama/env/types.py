@@ -1,5 +1,6 @@
 """The env's data types for B envs of N agents (flat cells are ``row * W + col``): the state a
-step backend advances, and the per-agent events of one step that the reward function reads."""
+step backend advances, the per-agent events of one step that the reward function reads, the link
+values at the agents' cells, and what a backend hands back to the env."""
 
 from __future__ import annotations
 
@@ -117,6 +118,23 @@ class StepEvents(NamedTuple):
     sinr_after: torch.Tensor | None = None
 
 
+class LinkValues(NamedTuple):
+    """The per-cell link tables (``network.LinkTables``) read at the agents' cells, by name, so
+    the backends, the env's link statistics and the info leaves agree without an order.
+
+    Attributes:
+        exposed: (B, N) float32 normalized SINR in [0, 1] (what the observation and reward see).
+        sinr_db: (B, N) float32 SINR in dB.
+        rate_bps: (B, N) float32 achievable rate.
+        blackout: (B, N) bool, SINR below the blackout threshold.
+    """
+
+    exposed: torch.Tensor
+    sinr_db: torch.Tensor
+    rate_bps: torch.Tensor
+    blackout: torch.Tensor
+
+
 class StepResult(NamedTuple):
     """One step as a backend reports it to the env.
 
@@ -124,14 +142,14 @@ class StepResult(NamedTuple):
         events: what happened to every agent (the reward function's input).
         terms: {name: (B, N) float32} the reward function's terms, in its ``term_names`` order.
         total: (B, N) float32 reward.
-        link: (B, N) exposed SINR, SINR dB, rate and blackout at the new cells (network on),
-            else None; see ``network.link_values``.
+        link: the link values at the new cells (network on), else None; see
+            ``network.link_values``.
     """
 
     events: StepEvents
     terms: dict[str, torch.Tensor]
     total: torch.Tensor
-    link: tuple[torch.Tensor, ...] | None
+    link: LinkValues | None
 
 
-__all__ = ["EnvState", "StepEvents", "StepResult"]
+__all__ = ["EnvState", "LinkValues", "StepEvents", "StepResult"]

@@ -12,6 +12,7 @@ from env_helpers import DOWN, RIGHT, ascii_env, fake_builder, step
 from test_backends import play_both
 from torchrl.envs.utils import check_env_specs
 
+from panama import keys
 from panama.env import (
     BACKENDS,
     EnvConfig,
@@ -132,27 +133,31 @@ def test_fused_bookkeeping_equals_shaped_reward_bit_for_bit(network, on_goal_pay
     cfg = RewardConfig(goal=1.7, time=-0.013, collision=-0.9, pbrs_beta=0.31, gamma=0.97,
                        path_conflict=-0.7, network=-0.45, network_on_goal=on_goal_pays)
     w = RewardWeights.from_config(cfg, network)
-    first, reached_new, arrival_new, t_new, coll, conf, terms, total = kernels.bookkeeping(
-        on_goal, on_goal_old, reached, arrival, t, collisions, conflicts, blocked, conflict,
-        d_old, d_new, sinr, w)
+    kept = kernels.bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions,
+                               conflicts, blocked, conflict, d_old, d_new, sinr, w)
     events = StepEvents(on_goal & ~reached, on_goal, blocked, conflict, d_old, d_new, sinr)
     ref_terms, ref_total = ShapedReward()(events, w)
-    assert torch.equal(first, events.first_arrival)
-    assert torch.equal(terms, torch.stack(list(ref_terms.values())))
-    assert torch.equal(total, ref_total)
+    assert torch.equal(kept.first_arrival, events.first_arrival)
+    assert kept.terms is not None and list(kept.terms) == list(ref_terms)
+    for name, ref in ref_terms.items():
+        assert torch.equal(kept.terms[name], ref), name
+    assert kept.total is not None and torch.equal(kept.total, ref_total)
     if network:  # the network term is -0.45 * (1 - sinr), zero on goals unless they pay it
+        paid = kept.terms[keys.TERM_NETWORK]
         expected = (sinr * 0.45 - 0.45) * (on_goal_pays | ~on_goal)
-        assert torch.allclose(terms[5], expected, atol=1e-6)
-        assert (terms[5][on_goal] == 0).all() != on_goal_pays
-    assert torch.equal(reached_new, reached | on_goal)
-    assert torch.equal(arrival_new, torch.where(on_goal & ~on_goal_old, (t + 1)[:, None], arrival))
-    assert torch.equal(t_new, t + 1)
-    assert torch.equal(coll, collisions + blocked.sum(-1))
-    assert torch.equal(conf, conflicts + conflict.sum(-1))
+        assert torch.allclose(paid, expected, atol=1e-6)
+        assert (paid[on_goal] == 0).all() != on_goal_pays
+    assert torch.equal(kept.reached, reached | on_goal)
+    assert torch.equal(kept.arrival,
+                       torch.where(on_goal & ~on_goal_old, (t + 1)[:, None], arrival))
+    assert torch.equal(kept.t, t + 1)
+    assert torch.equal(kept.collisions, collisions + blocked.sum(-1))
+    assert torch.equal(kept.path_conflicts, conflicts + conflict.sum(-1))
     # without weights: the counters only
     out = kernels.bookkeeping(on_goal, on_goal_old, reached, arrival, t, collisions, conflicts,
                               blocked, conflict, d_old, d_new, sinr, None)
-    assert out[-2:] == (None, None) and torch.equal(out[0], first)
+    assert out.terms is None and out.total is None
+    assert torch.equal(out.first_arrival, kept.first_arrival)
 
 
 def test_reward_weights_are_named_and_network_off_zeroes_the_network_weight():
