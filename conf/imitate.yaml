@@ -11,9 +11,12 @@ defaults:
 init_from: panama
 planner: lacam
 time_limit_s: 0.2
-rounds: 3
+rounds: 5
 updates: 30000
-aggregation: [shield, raw]  # round 1 from the shielded policy's states, round 2 from the raw one's
+# round 1 from the shielded policy's states, round 2 from the raw (greedy) one's, rounds 3-4 from
+# the raw policy drawing its actions (sample_temperature), as panama_sample runs
+aggregation: [shield, raw, sample, sample]
+sample_temperature: 1.5
 eval_episodes: 24
 sources:
   - {map: random-20-20-20, num_agents: 16, episodes: 256, aggregate_episodes: 64}

@@ -16,13 +16,17 @@ from __future__ import annotations
 from typing import Any
 
 import torch
+from torch import nn
 
 from panama import keys
 
 
-class SampledPolicy:
+class SampledPolicy(nn.Module):
     """Wraps a Q-value policy (observations -> ``("agents", "action_value")``); overwrites its
     greedy ``("agents", "action")`` with a draw from softmax(Q / temperature).
+
+    A module, so whatever takes a policy module takes it too (its parameters are the wrapped
+    policy's; the temperature is a buffer, so a digest of the state dict tells it apart).
 
     Args:
         policy: a TensorDict module writing ``keys.ACTION_VALUE`` (``make_qvalue_policy``).
@@ -33,10 +37,12 @@ class SampledPolicy:
     def __init__(self, policy: Any, temperature: float, seed: int = 0) -> None:
         if not temperature > 0:
             raise ValueError(f"temperature must be > 0, got {temperature}")
+        super().__init__()
         self.policy, self.temperature = policy, float(temperature)
+        self.register_buffer("sample_temperature", torch.tensor(self.temperature))
         self.generator = torch.Generator().manual_seed(int(seed))
 
-    def __call__(self, td: Any) -> Any:
+    def forward(self, td: Any) -> Any:
         td = self.policy(td)
         q = td.get(keys.ACTION_VALUE)  # (*B, N, A)
         td.set(keys.ACTION, sample_actions(q, self.temperature, self.generator))

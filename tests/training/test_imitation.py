@@ -127,6 +127,21 @@ def test_aggregation_labels_start_where_the_shielded_policy_left_the_instance(tm
     assert len(labels) == stats["transitions"] == lstats["labels"]
 
 
+def test_sampled_aggregation_labels_have_their_own_cache_entry(tmp_path):
+    from panama.models.sampling import SampledPolicy
+    from panama.training.imitation.collect import weights_digest
+
+    src = SourceConfig("empty-8-8", 3, max_steps=20)
+    policy, _ = load_policy(_tiny_run(tmp_path) / "round0.pt")
+    digests = {weights_digest(p) for p in (policy, SampledPolicy(policy, 1.5),
+                                           SampledPolicy(policy, 1.0))}
+    assert len(digests) == 3  # greedy and each temperature name different label files
+    cache = tmp_path / "labels"
+    for start in (policy, SampledPolicy(policy, 1.5, seed=3)):
+        collect_labels(src, BASE, 4, 3, "pibt", start_policy=start, shield=False, cache=cache)
+    assert len(list(cache.glob("*.npz"))) == 2
+
+
 def _tiny_cfg(tmp_path: Path, rounds: int) -> ImitationConfig:
     return ImitationConfig(
         init_from=None, model=SMALL_MODEL, env=BASE, planner="pibt", rounds=rounds, updates=6,
@@ -157,7 +172,8 @@ def test_a_run_writes_rounds_and_resumes_without_redoing_a_finished_round(tmp_pa
     assert len(list((tmp_path / "c").glob("empty-8-8-n2-*.npz"))) == 3
     assert set(lines[1]["labels_report"]) == {"empty-8-8-n2"}  # the other source adds none
     assert lines[1]["labels"] > lines[0]["labels"]
-    assert set(lines[1]["eval"]["empty-8-8-n3"]) >= {"raw_success", "shield_success"}
+    assert set(lines[1]["eval"]["empty-8-8-n3"]) >= {"raw_success", "sample_success",
+                                                      "shield_success"}
     _, env_cfg = load_policy(run / "round1.pt")
     assert env_cfg.observation_shape == BASE.observation_shape
     assert torch.load(run / "state.pt", weights_only=False)["progress"] == {"round": 3, "done": 0}

@@ -28,6 +28,7 @@ import torch
 from panama.env import EnvConfig, make_env
 from panama.models.policy import build_qnet, make_qvalue_policy
 from panama.models.qnet import QNetConfig
+from panama.models.sampling import SampledPolicy
 from panama.training.checkpoint import (
     load_checkpoint,
     load_qnet,
@@ -48,7 +49,7 @@ log = logging.getLogger("panama.imitation")
 STATE = "state.pt"
 ROUNDS = "rounds.jsonl"
 HELDOUT_SEED = 900_001
-AGGREGATION = ("shield", "raw")  # evaluation instances: env seeds no label's source uses
+AGGREGATION = ("shield", "raw", "sample")  # evaluation instances: env seeds no label's source uses
 
 
 @dataclass
@@ -71,6 +72,10 @@ class ImitationConfig:
             two fail differently: shielded, agents stall in long queues; raw, an agent resting
             on its goal never steps aside for one that must pass (the raw policy of round 0
             ends most 16-agent episodes with every agent off its goal blocked for good).
+            ``sample``: raw, each action drawn from softmax(Q / ``sample_temperature``), as
+            ``panama_sample`` runs: it leaves those deadlocks and jams in denser crowds.
+        sample_temperature: the ``sample`` mode's temperature (the evaluation's default for
+            ``panama_sample``, chosen on held-out generated instances; docs/deployment.md).
         holdout_labels: labels kept out of fitting to measure agreement.
         eval_episodes: held-out evaluation episodes per source after each round (0: none).
         checkpoint_updates: write ``state.pt`` every this many steps.
@@ -88,6 +93,7 @@ class ImitationConfig:
     rounds: int = 3
     updates: int = 20_000
     aggregation: list[str] = field(default_factory=lambda: ["shield", "raw"])
+    sample_temperature: float = 1.5
     holdout_labels: int = 20_000
     eval_episodes: int = 32
     checkpoint_updates: int = 2_000
@@ -104,6 +110,7 @@ class ImitationConfig:
                          ("eval_episodes", 0), ("checkpoint_updates", 1), ("seed", 0)):
             require_int(f"imitation.{name}", getattr(self, name), lo)
         require_number("imitation.time_limit_s", self.time_limit_s, positive=True)
+        require_number("imitation.sample_temperature", self.sample_temperature, positive=True)
         if not self.aggregation or any(m not in AGGREGATION for m in self.aggregation):
             raise ValueError(f"imitation.aggregation: each entry must be one of {AGGREGATION}, "
                              f"got {self.aggregation}")
@@ -139,10 +146,13 @@ def _labels(cfg: ImitationConfig, base: EnvConfig, round_: int, start: Any,
             continue
         seed = cfg.seed * 1_000_003 + 10_007 * round_ + 101 * i + 1
         mode = "reset" if round_ == 0 else cfg.aggregation[(round_ - 1) % len(cfg.aggregation)]
+        first = start
+        if mode == "sample":  # a module whose state (so the cache key) carries the temperature
+            first = SampledPolicy(start, cfg.sample_temperature, seed=seed)
         with bars.task(f"round {round_} · labels {src.name}", count, "ep") as advance:
             labels, stats = collect_labels(
                 src, base, count, seed, cfg.planner, cfg.time_limit_s,
-                start_policy=None if round_ == 0 else start, shield=mode == "shield",
+                start_policy=None if round_ == 0 else first, shield=mode == "shield",
                 cache=cache, advance=advance,
             )
         parts.append(labels)
@@ -153,16 +163,19 @@ def _labels(cfg: ImitationConfig, base: EnvConfig, round_: int, start: Any,
 
 def evaluate_sources(policy: Any, base: EnvConfig, cfg: ImitationConfig,
                      bars: RunProgress) -> dict[str, dict[str, float]]:
-    """Raw and shielded success, ISR and SoC on held-out generated instances per source."""
+    """Raw (greedy and sampled) and shielded success, ISR and SoC on held-out generated
+    instances per source."""
     out = {}
     for i, src in enumerate(cfg.sources):
         env_cfg = src.env_config(base, HELDOUT_SEED + 31 * i)
         env = make_env(env_cfg, batch_size=[cfg.eval_episodes], seed=HELDOUT_SEED + 31 * i)
         row = {}
-        with bars.task(f"evaluation {src.name}", 2 * cfg.eval_episodes, "ep") as advance:
+        with bars.task(f"evaluation {src.name}", 3 * cfg.eval_episodes, "ep") as advance:
             raw = greedy_evaluation(policy, env, HELDOUT_SEED + i, progress=advance)
+            sampled = greedy_evaluation(SampledPolicy(policy, cfg.sample_temperature, seed=i),
+                                        env, HELDOUT_SEED + i, progress=advance)
             shielded = shielded_evaluation(policy, env, HELDOUT_SEED + i, progress=advance)
-        for name, metrics in (("raw", raw), ("shield", shielded)):
+        for name, metrics in (("raw", raw), ("sample", sampled), ("shield", shielded)):
             for k in ("success", "isr", "sum_of_costs", "makespan"):
                 row[f"{name}_{k}"] = float(metrics[k])
         out[src.name] = row
