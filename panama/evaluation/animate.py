@@ -1,8 +1,9 @@
-"""Pick solutions of a run and render them: GIF animation + static SINR/trajectory PNG.
+"""Pick solutions of a run and decide what to draw; ``panama.viz`` draws it (GIF + PNG).
 
-Intentions drawn in the animation are the "next planned cells" of each policy kind: for a
-planner, the next cells of its own plan; for env-based policies (learned, random), the cells the
-env broadcasts as intentions (greedy descent of the agent's distance field, docs/env.md).
+Intentions drawn in the animation are the "next planned cells" of each policy kind
+(:func:`intentions`): for a planner, the next cells of its own plan; for env-based policies
+(learned, random), the cells the env broadcasts as intentions (greedy descent of the agent's
+distance field, docs/env.md).
 """
 
 from __future__ import annotations
@@ -19,10 +20,17 @@ from panama.evaluation.policies import resolve_policies
 from panama.evaluation.types import EvalRun
 from panama.mapf.types import SavedSolution
 from panama.planning import distance_fields, next_cells
-from panama.viz.animation import future_cells, render_gif
+from panama.viz.animation import render_gif
 from panama.viz.heatmap import plot_episode
 
 INTENTION_STEPS = 5  # m, the communicated steps of docs/env.md
+
+
+def future_cells(paths: np.ndarray, m: int) -> np.ndarray:
+    """(T+1, N, m, 2): each agent's next m cells of its own path (padded with the last cell)."""
+    steps = paths.shape[0]
+    idx = np.minimum(np.arange(steps)[:, None] + np.arange(1, m + 1)[None, :], steps - 1)
+    return paths[idx].transpose(0, 2, 1, 3)  # (T+1, m, N, 2) -> (T+1, N, m, 2)
 
 
 def broadcast_intentions(sol: SavedSolution, m: int = INTENTION_STEPS) -> np.ndarray:
@@ -30,6 +38,12 @@ def broadcast_intentions(sol: SavedSolution, m: int = INTENTION_STEPS) -> np.nda
     grid = sol.grid()
     fields = distance_fields(grid, sol.goals)  # (N, H, W) int32
     return np.stack([next_cells(fields, pos, m) for pos in sol.paths]).astype(np.int64)
+
+
+def intentions(sol: SavedSolution, kind: str, m: int = INTENTION_STEPS) -> np.ndarray:
+    """(T+1, N, m, 2) the intentions of a policy of ``kind`` ("planner": its own plan; any
+    other kind: what the env would broadcast)."""
+    return future_cells(sol.paths, m) if kind == "planner" else broadcast_intentions(sol, m)
 
 
 def choose(run: EvalRun, cfg: EvalConfig) -> list[int]:
@@ -62,10 +76,6 @@ def animate_solution(
     """GIF of ``sol`` (plus a PNG of its trajectories on the SINR heat map)."""
     grid = sol.grid()
     sinr = sinr_db_map(grid, wireless_seed)
-    if kind == "planner":
-        intentions = future_cells(sol.paths, INTENTION_STEPS)
-    else:
-        intentions = broadcast_intentions(sol)
     kappa = kappa_db() if sinr is not None else None
     gif = render_gif(
         file,
@@ -73,7 +83,7 @@ def animate_solution(
         sol.paths,
         sol.goals,
         sinr_db=sinr,
-        intentions=intentions,
+        intentions=intentions(sol, kind),
         kappa_db=kappa,
         title=title,
         max_frames=max_frames,
@@ -116,4 +126,5 @@ def animate_run(
     return files
 
 
-__all__ = ["animate_run", "animate_solution", "broadcast_intentions", "choose"]
+__all__ = ["animate_run", "animate_solution", "broadcast_intentions", "choose", "future_cells",
+           "intentions"]

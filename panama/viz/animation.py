@@ -1,9 +1,11 @@
 """Episode animations (GIF): SINR heat map under the agents, their goals and intentions.
 
 Each frame shows the agents (filled circles; a red ring when the agent's cell is in blackout),
-their goals (crosses of the same colour) and their intentions: the next planned cells drawn
-as a thin polyline with dots. Artists are created once and updated per frame; frames go from
-the Agg canvas to Pillow, which writes the GIF.
+their goals (crosses of the same colour) and their intentions: the cells ahead of each agent
+that the caller gives, drawn as a thin polyline with dots. Which cells those are depends on the
+policy, so the caller decides (``panama.evaluation.animate``); this module only draws and
+encodes. Artists are created once and updated per frame; frames go from the Agg canvas to
+Pillow, which writes the GIF.
 """
 
 from __future__ import annotations
@@ -28,13 +30,6 @@ def frame_indices(num_steps: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, num_steps - 1, max_frames).round().astype(int))
 
 
-def future_cells(paths: np.ndarray, m: int) -> np.ndarray:
-    """(T+1, N, m, 2): each agent's next m cells of its own path (padded with the last cell)."""
-    steps = paths.shape[0]
-    idx = np.minimum(np.arange(steps)[:, None] + np.arange(1, m + 1)[None, :], steps - 1)
-    return paths[idx].transpose(0, 2, 1, 3)  # (T+1, m, N, 2) -> (T+1, N, m, 2)
-
-
 def render_gif(
     file: str | Path,
     blocked: np.ndarray,
@@ -57,7 +52,7 @@ def render_gif(
         paths: (T+1, N, 2) int (row, col).
         goals: (N, 2) int (row, col).
         sinr_db: (H, W) SINR in dB for the heat map (None: plain map).
-        intentions: (T+1, N, m, 2) next planned cells per step (None: the next 5 path cells).
+        intentions: (T+1, N, m, 2) cells drawn ahead of each agent at each step (None: none).
         kappa_db: blackout threshold; agents on cells below it get a red ring.
         title: prefix of every frame's title (the step counter is appended).
         max_frames: subsample longer episodes to this many frames.
@@ -69,7 +64,7 @@ def render_gif(
     paths = np.asarray(paths)
     n = paths.shape[1]
     if intentions is None:
-        intentions = future_cells(paths, 5)
+        intentions = np.empty((paths.shape[0], n, 0, 2), dtype=paths.dtype)
     fig = new_figure(*map_figure_size(blocked.shape), dpi=dpi)
     ax = fig.add_subplot(1, 1, 1)
     draw_sinr(ax, blocked, sinr_db, alpha=0.55)
@@ -165,4 +160,4 @@ def render_gif(
     return file
 
 
-__all__ = ["frame_indices", "future_cells", "render_gif"]
+__all__ = ["frame_indices", "render_gif"]

@@ -10,7 +10,7 @@ import numpy as np
 from PIL import Image
 
 from panama.evaluation.types import ResultRow
-from panama.viz.animation import frame_indices, future_cells, render_gif
+from panama.viz.animation import frame_indices, render_gif
 from panama.viz.heatmap import plot_episode
 from panama.viz.plots import plot_results
 
@@ -30,19 +30,17 @@ def test_importing_viz_does_not_import_matplotlib():
     assert out.stdout.strip() == "False"
 
 
-def test_future_cells_pad_with_the_last_cell():
-    plan = future_cells(PATHS, 3)  # (T+1, N, m, 2)
-    assert plan.shape == (4, 2, 3, 2)
-    np.testing.assert_array_equal(plan[0, 0], [[0, 1], [0, 2], [0, 3]])
-    np.testing.assert_array_equal(plan[3, 1], [[4, 6]] * 3)
+def test_frame_indices_keep_the_first_and_last_step():
     assert list(frame_indices(4, 10)) == [0, 1, 2, 3]
     picked = frame_indices(1001, 50)
     assert picked[0] == 0 and picked[-1] == 1000 and len(picked) <= 50
 
 
 def test_gif_has_one_frame_per_step_and_frames_change(tmp_path: Path):
+    ahead = np.repeat(GOALS[None, :, None], len(PATHS), axis=0)  # (T+1, N, 1, 2)
     gif = render_gif(
-        tmp_path / "ep.gif", BLOCKED, PATHS, GOALS, sinr_db=SINR, kappa_db=-8.47, title="demo"
+        tmp_path / "ep.gif", BLOCKED, PATHS, GOALS, sinr_db=SINR, intentions=ahead,
+        kappa_db=-8.47, title="demo"
     )
     im = Image.open(gif)
     assert im.n_frames == 4 and im.size[0] > 200
