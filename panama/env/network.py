@@ -9,7 +9,6 @@ gather from (the map is static, so this equals calling ``measure`` on the agents
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
@@ -29,15 +28,12 @@ NetworkBuilder = Callable[[GridMap, int], "NetworkView"]
 _CACHE: LRUCache[tuple[str, str, int], tuple[torch.Tensor, ...]] = LRUCache(64, sizeof=one_entry)
 
 
-@dataclass(frozen=True)
-class LinkTables:
-    """Per pool map: exposed (P, H, W) float32 in [0, 1]; sinr_db, rate_bps (P, H*W) float32;
-    blackout (P, H*W) bool. All on the env's device."""
+class LinkTables(LinkValues):
+    """The link quantities of every cell of every pool map (the fields of
+    :class:`~panama.env.types.LinkValues`): exposed (P, H, W) float32 in [0, 1]; sinr_db,
+    rate_bps (P, H*W) float32; blackout (P, H*W) bool. All on the env's device."""
 
-    exposed: torch.Tensor
-    sinr_db: torch.Tensor
-    rate_bps: torch.Tensor
-    blackout: torch.Tensor
+    __slots__ = ()
 
 
 def default_builder(wireless: Any | None) -> NetworkBuilder:
@@ -96,8 +92,7 @@ def link_values(links: LinkTables | None, map_id: torch.Tensor,
     def at(table: torch.Tensor) -> torch.Tensor:  # (P, ...) -> (B, N)
         return torch.index_select(table.view(-1), 0, index).view(flat.shape)
 
-    return LinkValues(exposed=at(links.exposed), sinr_db=at(links.sinr_db),
-                      rate_bps=at(links.rate_bps), blackout=at(links.blackout))
+    return LinkValues._make(map(at, links))  # field by field: the two share their fields
 
 
 __all__ = ["LinkTables", "NetworkBuilder", "default_builder", "link_tables", "link_values"]

@@ -119,8 +119,9 @@ class StepEvents(NamedTuple):
 
 
 class LinkValues(NamedTuple):
-    """The per-cell link tables (``network.LinkTables``) read at the agents' cells, by name, so
-    the backends, the env's link statistics and the info leaves agree without an order.
+    """D-Net's link quantities at the agents' cells, by name, so the backends, the env's link
+    statistics and the info leaves agree without an order. ``network.LinkTables`` holds the same
+    fields for every cell of the pool maps, and ``network.link_values`` reads them here.
 
     Attributes:
         exposed: (B, N) float32 normalized SINR in [0, 1] (what the observation and reward see).

@@ -13,45 +13,11 @@ numba-backed planner only when it is first asked for.
 
 from __future__ import annotations
 
-from panama.mapf.checker import (
-    agent_costs,
-    isr,
-    makespan,
-    success,
-    sum_of_costs,
-    sum_of_loss,
-    validate_solution,
-)
-from panama.mapf.registry import available_planners, get_planner, plan, register_planner
-from panama.mapf.solutions import load_paths, recheck, save_paths
-from panama.mapf.types import (
-    VIOLATION_KINDS,
-    Planner,
-    PlanResult,
-    SavedSolution,
-    ValidationReport,
-    Violation,
-)
+# Each submodule's __all__ is the one list of its public names; the package re-exports them all.
+from panama.mapf import checker, registry, solutions, types
+from panama.mapf.checker import *  # noqa: F403
+from panama.mapf.registry import *  # noqa: F403
+from panama.mapf.solutions import *  # noqa: F403
+from panama.mapf.types import *  # noqa: F403
 
-__all__ = [
-    "VIOLATION_KINDS",
-    "PlanResult",
-    "Planner",
-    "SavedSolution",
-    "ValidationReport",
-    "Violation",
-    "agent_costs",
-    "available_planners",
-    "get_planner",
-    "isr",
-    "load_paths",
-    "makespan",
-    "plan",
-    "recheck",
-    "register_planner",
-    "save_paths",
-    "success",
-    "sum_of_costs",
-    "sum_of_loss",
-    "validate_solution",
-]
+__all__ = [*types.__all__, *checker.__all__, *registry.__all__, *solutions.__all__]

@@ -37,24 +37,6 @@ def implied_covariance(ny: int, nx: int, cell_m: float, dcorr_m: float, pad: int
     return np.fft.ifft2(lam).real[:ny, :nx]
 
 
-def gaussian_field_pairs(
-    n_pairs: int,
-    ny: int,
-    nx: int,
-    cell_m: float,
-    dcorr_m: float,
-    rng: np.random.Generator,
-    pad: int = 3,
-) -> np.ndarray:
-    """2·n_pairs independent unit-variance fields, shape (2·n_pairs, ny, nx) float64."""
-    lam = embedding_eigenvalues(ny, nx, cell_m, dcorr_m, pad)
-    my, mx = lam.shape
-    scale = np.sqrt(lam / (my * mx))
-    z = rng.standard_normal((n_pairs, my, mx)) + 1j * rng.standard_normal((n_pairs, my, mx))
-    f = np.fft.fft2(scale * z, axes=(-2, -1))[:, :ny, :nx]
-    return np.concatenate([f.real, f.imag], axis=0)
-
-
 def gaussian_fields(
     n: int,
     ny: int,
@@ -64,10 +46,19 @@ def gaussian_fields(
     rng: np.random.Generator,
     pad: int = 3,
 ) -> np.ndarray:
-    """n independent unit-variance fields, shape (n, ny, nx) float64."""
+    """n independent unit-variance fields, shape (n, ny, nx) float64.
+
+    One complex draw gives two fields (its real and imaginary parts), so ⌈n/2⌉ draws make n.
+    """
     if n == 0:
         return np.zeros((0, ny, nx))
-    return gaussian_field_pairs((n + 1) // 2, ny, nx, cell_m, dcorr_m, rng, pad)[:n]
+    pairs = (n + 1) // 2
+    lam = embedding_eigenvalues(ny, nx, cell_m, dcorr_m, pad)
+    my, mx = lam.shape
+    scale = np.sqrt(lam / (my * mx))
+    z = rng.standard_normal((pairs, my, mx)) + 1j * rng.standard_normal((pairs, my, mx))
+    f = np.fft.fft2(scale * z, axes=(-2, -1))[:, :ny, :nx]
+    return np.concatenate([f.real, f.imag], axis=0)[:n]
 
 
 def site_fields(
