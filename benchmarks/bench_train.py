@@ -48,7 +48,7 @@ from panama.training.collector import (
     make_train_env,
 )
 from panama.training.curriculum import CurriculumConfig, stage_env_config
-from panama.training.demos import DemoConfig
+from panama.training.dqfd.demos import DemoConfig
 from panama.training.loss import (
     AlgoConfig,
     OptimConfig,

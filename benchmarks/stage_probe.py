@@ -23,7 +23,7 @@ import panama.train  # noqa: F401  (registers the train_schema structured config
 from panama.env import make_env
 from panama.training import load_policy
 from panama.training.curriculum import greedy_evaluation, shielded_evaluation, stage_env_config
-from panama.training.demos import expert_rollouts
+from panama.training.dqfd.demos import expert_rollouts
 
 
 def main() -> None:

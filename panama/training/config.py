@@ -18,7 +18,7 @@ from panama.training.buffer import BufferConfig
 from panama.training.checkpoint import CheckpointConfig
 from panama.training.collector import CollectorConfig
 from panama.training.curriculum import CurriculumConfig
-from panama.training.demos import DemoConfig
+from panama.training.dqfd.demos import DemoConfig
 from panama.training.loss import AlgoConfig, OptimConfig
 from panama.training.run_logger import LoggerConfig
 from panama.utils.ray_runtime import RayConfig
@@ -57,7 +57,7 @@ class TrainConfig:
         env: base env config; each curriculum stage overrides map, num_agents and max_steps.
             Default: the design's env with ``uniform_fraction=0.5``.
         demos: demonstrations made by the project's planners (DQfD); see
-            ``panama.training.demos``.
+            ``panama.training.dqfd.demos``.
         ray: the Ray cluster ``collector=ray`` runs its workers on (``ray.address=local``
             starts one in this process; ``auto`` joins ``ray start``'s); docs/scaling.md.
     """

@@ -1,7 +1,7 @@
 """What each curriculum stage builds afresh: its replay buffer, evaluation envs and collector.
 
 Built in this order at every stage start (TorchRL sota order: buffer, then collector); the
-demonstrations and pretraining (``panama.training.pretraining``) come between the evaluation
+demonstrations and pretraining (``panama.training.dqfd.pretraining``) come between the evaluation
 envs and the collector. Before any of it, :func:`check_stage_envs` builds every stage's env
 config, map pool and one episode per pool map in the learner process, so a stage that cannot
 work (a map too small for its agents, a bad scenario) fails there with the stage's name,

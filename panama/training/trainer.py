@@ -35,9 +35,9 @@ from panama.training.curriculum import (
     shielded_evaluation,
     stage_env_config,
 )
+from panama.training.dqfd.pretraining import pretrain, store_demonstrations
 from panama.training.learner import Learner
 from panama.training.liveness import WorkerFailure
-from panama.training.pretraining import pretrain, store_demonstrations
 from panama.training.resume import CheckpointClock, read_resume, resume_run, run_payload
 from panama.training.run_logger import RunLogger, git_revision
 from panama.training.run_state import EpisodeStats, StopSignals, TrainState, resolve_device

@@ -16,7 +16,7 @@ from panama import keys
 from panama.env import EnvConfig, make_env
 from panama.mapf import PlanResult, get_planner, register_planner
 from panama.models import ObservationShape, QNetConfig, build_qnet, make_qvalue_policy
-from panama.training.demos import (
+from panama.training.dqfd.demos import (
     DEADLOCK_STEPS,
     MASK,
     DemoConfig,

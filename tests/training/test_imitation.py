@@ -18,7 +18,7 @@ from panama import keys as K
 from panama.env import EnvConfig
 from panama.models import QNetConfig, build_qnet
 from panama.training.checkpoint import load_policy
-from panama.training.demos import expert_rollouts
+from panama.training.dqfd.demos import expert_rollouts
 from panama.training.imitation.collect import collect_labels
 from panama.training.imitation.dataset import LabelledStates
 from panama.training.imitation.fit import FitConfig, agreement, fit, imitation_loss, make_optimizer

@@ -10,7 +10,7 @@ from omegaconf import OmegaConf
 
 import panama.train  # noqa: F401  (registers the train_schema structured config)
 from panama.training import Trainer
-from panama.training.demos import resolve_planner
+from panama.training.dqfd.demos import resolve_planner
 from panama.training.progress import ProgressEvent, RunProgress
 from panama.training.stage_setup import stage_env_config
 
@@ -80,7 +80,7 @@ def test_a_smoke_run_announces_every_phase(tmp_path: Path, capfd):
 
 def test_expert_episodes_count_half_when_planned_and_half_when_replayed():
     from panama.env import EnvConfig
-    from panama.training.demos import expert_rollouts
+    from panama.training.dqfd.demos import expert_rollouts
 
     env_cfg = EnvConfig(map="random-32-32-10", num_agents=2, max_steps=200, map_pool_size=2)
     done: list[float] = []

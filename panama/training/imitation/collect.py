@@ -1,7 +1,7 @@
 """Expert labels for a source: LaCAM* episodes from resets, or from where a policy stalls.
 
-Both kinds come from ``panama.training.demos.expert_rollouts`` (the planner's paths stepped in
-the env, so every observation is the env's own). Aggregation (``start_policy`` given): each
+Both kinds come from ``panama.training.dqfd.demos.expert_rollouts`` (the planner's paths stepped
+in the env, so every observation is the env's own). Aggregation (``start_policy`` given): each
 episode first plays the current policy, shielded or raw, for a random number of steps or until
 it deadlocks, and the planner solves the rest from there, so the labels cover the states the
 policy itself reaches (DAgger; MAPF-GPT-DDG does the same with LaCAM). Episodes are made in
@@ -25,7 +25,7 @@ from typing import Any
 import torch
 
 from panama.env import EnvConfig
-from panama.training.demos import expert_rollouts
+from panama.training.dqfd.demos import expert_rollouts
 from panama.training.imitation.dataset import LabelledStates
 from panama.training.imitation.sources import SourceConfig
 

@@ -21,7 +21,7 @@ from tensordict import TensorDict, TensorDictBase
 from panama import keys
 from panama.env import PanamaEnv
 from panama.maps import ACTION_DELTAS
-from panama.training.demo_starts import EpisodeStarts, next_step
+from panama.training.dqfd.starts import EpisodeStarts, next_step
 
 # Planners that take the episode's tie-break permutation and order agents by the env's rule.
 ENV_PRIORITY_PLANNERS = frozenset({"pibt_swap_env"})

@@ -5,7 +5,7 @@ never visits, typically static deadlocks (two agents pushing head-on into each o
 pushing into one parked on its goal), and ordinary demonstrations never show a way out (DAgger's
 covariate shift). So each row may first play the policy greedily from its reset for a random
 number of steps, or until no agent has moved for ``DEADLOCK_STEPS`` steps; the planner then
-plans from the configuration reached (``panama.training.demo_replay``) and the replay starts
+plans from the configuration reached (``panama.training.dqfd.replay``) and the replay starts
 there through ``PanamaEnv.set_state``.
 """
 

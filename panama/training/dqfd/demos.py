@@ -2,7 +2,7 @@
 
 The instances come from a ``PanamaEnv`` built from the stage's own ``EnvConfig``, so they are
 the training distribution (same generator, map family, starts and goals); the planner's paths
-become actions that the env steps (``panama.training.demo_replay``), so every observation,
+become actions that the env steps (``panama.training.dqfd.replay``), so every observation,
 reward and flag is the env's own. This module holds the ``demos`` config and
 :func:`expert_rollouts`, which plans and replays a stream of env batches.
 
@@ -14,7 +14,7 @@ reads the mask.
 
 Recovery demonstrations (``start_policy``): each row may first play a pretrained policy
 greedily from its reset, for a random number of steps or until it deadlocks
-(``panama.training.demo_starts``); the planner then plans from the configuration reached and
+(``panama.training.dqfd.starts``); the planner then plans from the configuration reached and
 the replay starts there through ``PanamaEnv.set_state`` (a new episode: t = 0, first-arrival
 flags cleared). Only the expert part is returned; a row the policy solves first becomes an
 ordinary demonstration from its reset.
@@ -44,8 +44,8 @@ from tensordict import TensorDict
 from tensordict.nn import TensorDictModuleBase
 
 from panama.env import EnvConfig, make_env
-from panama.training.demo_replay import PlanBatch, path_actions, plan_batch, replay_plans
-from panama.training.demo_starts import DEADLOCK_STEPS, EpisodeStarts, policy_starts, start_range
+from panama.training.dqfd.replay import PlanBatch, path_actions, plan_batch, replay_plans
+from panama.training.dqfd.starts import DEADLOCK_STEPS, EpisodeStarts, policy_starts, start_range
 from panama.training.progress import BAR_FORMAT
 from panama.training.transitions import MASK  # (E, T) bool: the step exists
 from panama.utils.validate import require_bool, require_in, require_int, require_number

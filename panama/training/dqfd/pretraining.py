@@ -1,6 +1,6 @@
 """DQfD's phase before collection: demonstrations into the stage's buffer, then pretraining.
 
-``store_demonstrations`` makes the stage's expert episodes (``panama.training.demos``) and
+``store_demonstrations`` makes the stage's expert episodes (``panama.training.dqfd.demos``) and
 writes them first into the buffer, protected; ``pretrain`` runs learning steps on them alone.
 The trainer calls both at the start of a stage and evaluates after each pretraining phase.
 """
@@ -15,7 +15,7 @@ from torchrl._utils import timeit
 
 from panama.env import EnvConfig
 from panama.training.config import TrainConfig
-from panama.training.demos import expert_rollouts, resolve_planner
+from panama.training.dqfd.demos import expert_rollouts, resolve_planner
 from panama.training.learner import Learner
 from panama.training.progress import RunProgress
 from panama.training.run_logger import RunLogger
