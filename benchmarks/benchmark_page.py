@@ -24,7 +24,7 @@ from panama.evaluation.benchmark.tables import METRICS, comparison_markdown, met
 from panama.evaluation.config import EvalConfig
 
 REPO = Path(__file__).resolve().parents[1]
-POLICIES = ("panama", "panama_cs", "lacam", "pibt_swap")
+POLICIES = ("panama", "panama_sample", "panama_cs", "lacam", "pibt_swap")
 
 RULES = """\
 ## Rules, and where they differ
