@@ -232,3 +232,20 @@ def test_a_run_killed_mid_round_continues_from_its_last_checkpoint(tmp_path: Pat
     records = run_imitation(_tiny_cfg(tmp_path, 1), run)
     assert [r["round"] for r in records] == [0] and (run / "round0.pt").is_file()
     assert steps == [2]  # the 6 steps of the round less the 4 checkpointed before the kill
+
+
+def test_best_round_counts_sampled_success_where_every_round_has_it():
+    from panama.training.imitation.run import best_round
+
+    def rec(r: int, shield: float, sample: float | None, soc: float = 100.0) -> dict:
+        m = {"shield_success": shield, "shield_sum_of_costs": soc}
+        if sample is not None:
+            m["sample_success"] = sample
+        return {"round": r, "eval": {"a": m, "b": dict(m)}}
+
+    # shielded alone prefers round 0; with sampling counted alike, round 1
+    assert best_round([rec(0, 0.9, 0.1), rec(1, 0.8, 0.5)]) == 1
+    assert best_round([rec(0, 0.9, None), rec(1, 0.8, 0.5)]) == 0  # round 0 lacks it
+    assert best_round([rec(0, 0.9, 0.5, 120.0), rec(1, 0.9, 0.5, 100.0)]) == 1  # then cost
+    with pytest.raises(ValueError, match="no finished round"):
+        best_round([])

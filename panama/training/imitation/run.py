@@ -257,17 +257,20 @@ def run_imitation(cfg: ImitationConfig, run_dir: Path, bars: RunProgress | None 
 
 def best_round(records: list[dict[str, Any]]) -> int:
     """The round to ship, chosen on held-out generated instances only: the highest mean
-    shielded success over the sources, then the lowest mean shielded sum of costs relative to
-    the first round's (so large instances do not outweigh small ones)."""
+    success over the sources, shielded and raw-sampled counted alike where a record has both
+    (one policy serves ``panama_cs`` and ``panama_sample``), then the lowest mean shielded sum
+    of costs relative to the first round's (so large instances do not outweigh small ones)."""
     if not records:
         raise ValueError("no finished round to choose from")
     if not all("eval" in r for r in records):
         return records[-1]["round"]
     first = records[0]["eval"]
+    modes = ["shield"] + (["sample"] if all("sample_success" in m for r in records
+                                            for m in r["eval"].values()) else [])
 
     def score(r: dict[str, Any]) -> tuple[float, float]:
         ev = r["eval"]
-        success = float(np.mean([m["shield_success"] for m in ev.values()]))
+        success = float(np.mean([m[f"{mode}_success"] for m in ev.values() for mode in modes]))
         cost = float(np.mean([m["shield_sum_of_costs"] / max(first[k]["shield_sum_of_costs"], 1.0)
                               for k, m in ev.items()]))
         return success, -cost
