@@ -108,6 +108,10 @@ class EvalConfig:
         shield_tie_noise: ``<policy>_cs`` entries: uniform noise of this size added to each
             move's key every step, so near-ties are broken at random as PIBT breaks them
             (0 = deterministic; a deterministic ranking lets agents livelock in crowds).
+        shield_sinr_weight: ``<policy>_cs`` entries: weight of the normalized SINR (D-Net's map
+            with ``wireless_seed``) of each move's target cell in the shield's ranking: the
+            blackout / makespan knob of a deployed policy (0 = coverage only through the
+            network's Q-values; ``panama.models.shield``, docs/deployment.md).
         sample_temperature: ``<policy>_sample`` entries: every agent draws its action from
             softmax(Q / T) each step instead of taking the argmax (> 0; the raw policy, no
             shield; ``panama.models.sampling``, docs/deployment.md for the measurement).
@@ -149,6 +153,7 @@ class EvalConfig:
     shield_swap: bool = SWAP
     shield_distance_prior: float = DISTANCE_PRIOR
     shield_tie_noise: float = TIE_NOISE
+    shield_sinr_weight: float = 0.0
     sample_temperature: float = SAMPLE_TEMPERATURE
     device: str = "cpu"
     progress: bool = True
@@ -203,6 +208,7 @@ class EvalConfig:
         require_number("time_limit_s", self.time_limit_s, positive=True)
         require_number("shield_distance_prior", self.shield_distance_prior, nonneg=True)
         require_number("shield_tie_noise", self.shield_tie_noise, nonneg=True)
+        require_number("shield_sinr_weight", self.shield_sinr_weight, nonneg=True)
         require_number("sample_temperature", self.sample_temperature, positive=True)
         self.resume = str(self.resume) if self.resume else None
 

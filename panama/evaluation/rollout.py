@@ -143,9 +143,15 @@ def run_env_policy(
         env = instance_env(base, todo, dataclasses.replace(settings, max_steps=steps))
         act: Policy = policy
         if spec.kind == "shielded":
+            sinr = None
+            if settings.shield_sinr_weight:  # the ranking's coverage: D-Net's map, as measured
+                from panama.evaluation.links import sinr_map
+
+                sinr = sinr_map(todo[0].grid(), settings.wireless_seed)
             act = CSPIBTShield(policy, env, settings.shield_stall_steps, settings.shield_swap,
                                settings.shield_distance_prior, settings.shield_tie_noise,
-                               seed=settings.seed)
+                               seed=settings.seed, sinr_weight=settings.shield_sinr_weight,
+                               sinr=sinr)
         elif spec.kind == "sampled":
             act = SampledPolicy(policy, settings.sample_temperature, seed=settings.seed)
         return rollout(env, act, todo, settings.seed)

@@ -65,6 +65,7 @@ class Settings:
     shield_distance_prior: float = DISTANCE_PRIOR  # EvalConfig.shield_distance_prior
     shield_tie_noise: float = TIE_NOISE  # EvalConfig.shield_tie_noise
     sample_temperature: float = SAMPLE_TEMPERATURE  # EvalConfig.sample_temperature
+    shield_sinr_weight: float = 0.0  # EvalConfig.shield_sinr_weight
 
 
 @dataclass

@@ -34,6 +34,13 @@ network breaking ties. ``tie_noise`` adds fresh uniform noise of that size to ev
 every step (seeded by ``seed``): near-ties are then broken at random, as PIBT breaks its ties,
 where a deterministic ranking can send the same agents round the same loop for ever.
 
+``sinr_weight`` (beyond the paper; 0 = coverage only through the network's Q-values): each
+action's key also gets ``sinr_weight`` times the normalized SINR in [0, 1] of the cell it leads
+to, read from ``sinr`` (an (H, W) map, e.g. D-Net's for the map) or, without one, from the
+env's own link tables (network on). It is a deployment-time knob on the blackout / makespan
+trade-off: the same policy, from "ignore coverage" at 0 to "prefer covered cells over a step
+towards the goal" above the distance prior.
+
 ``swap`` (beyond the paper, on by default; False = CS-PIBT as published): PIBT+swap's technique
 on top of the ranking (:mod:`panama.mapf.cs_pibt`): an agent whose first preference is a step
 towards its goal onto an agent that must pass it head-on in a corridor steps away and pulls
@@ -75,17 +82,23 @@ class CSPIBTShield:
         swap: add PIBT+swap's swap technique (False: the published CS-PIBT).
         distance_prior: weight of the distance change in each action's key (0: the
             network's ranking alone).
+        tie_noise: size of the fresh uniform noise added to every key (0: deterministic).
+        seed: the noise's generator seed.
+        sinr_weight: weight of the target cell's normalized SINR in each action's key.
+        sinr: (H, W) normalized SINR in [0, 1] for ``sinr_weight`` (None: the env's tables).
     """
 
     def __init__(
         self, policy: Any, env: Any, stall_steps: int = STALL_STEPS, swap: bool = SWAP,
         distance_prior: float = DISTANCE_PRIOR, tie_noise: float = TIE_NOISE, seed: int = 0,
+        sinr_weight: float = 0.0, sinr: Any = None,
     ) -> None:
         if stall_steps < 0:
             raise ValueError(f"stall_steps must be >= 0, got {stall_steps}")
         if not isinstance(swap, bool):
             raise ValueError(f"swap must be True or False, got {swap!r}")
-        for name, value in (("distance_prior", distance_prior), ("tie_noise", tie_noise)):
+        for name, value in (("distance_prior", distance_prior), ("tie_noise", tie_noise),
+                            ("sinr_weight", sinr_weight)):
             if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
                 raise ValueError(f"{name} must be a number >= 0, got {value!r}")
         self.policy = policy
@@ -94,12 +107,27 @@ class CSPIBTShield:
         self.swap = swap
         self.distance_prior = float(distance_prior)
         self.tie_noise = float(tie_noise)
+        self.sinr_weight = float(sinr_weight)
+        self._sinr = self._sinr_table(env, sinr) if self.sinr_weight else None
         self._rng = torch.Generator().manual_seed(int(seed))
         self._priority: np.ndarray | None = None  # (B, N) float64
         self._best: torch.Tensor | None = None  # (B, N) closest approach this episode
         self._stall: torch.Tensor | None = None  # (B, N) steps since it
         dr, dc = ACTION_DELTAS[:, 0], ACTION_DELTAS[:, 1]
         self._delta_to_action = {int(r * env.width + c): a for a, (r, c) in enumerate(zip(dr, dc, strict=True))}
+
+    @staticmethod
+    def _sinr_table(env: Any, sinr: Any) -> torch.Tensor:
+        """(P, H*W) float32 normalized SINR per pool map (one row when ``sinr`` is given)."""
+        if sinr is not None:
+            table = torch.as_tensor(np.asarray(sinr, dtype=np.float32))
+            if table.numel() != env.height * env.width:
+                raise ValueError(f"sinr must be an ({env.height}, {env.width}) map, got shape "
+                                 f"{tuple(table.shape)}")
+            return table.reshape(1, -1).clamp(0.0, 1.0)
+        if env.links is None:
+            raise ValueError("sinr_weight needs an sinr map or an env with its network on")
+        return env.links.exposed.reshape(env.links.exposed.shape[0], -1).float().cpu()
 
     def _priorities(self, state: Any) -> np.ndarray:
         d = state.d.cpu().numpy()  # (B, N) distance to goal now
@@ -144,6 +172,13 @@ class CSPIBTShield:
         if self.distance_prior or self.tie_noise:  # probabilities: a scale the two can share
             change = dist - state.d[..., None].float()  # -1, 0, +1 per action
             key = torch.softmax(q, -1) - self.distance_prior * change
+        if self._sinr is not None:
+            rows = self._sinr[0].expand(b, -1) if len(self._sinr) == 1 \
+                else self._sinr[state.map_id.cpu()]  # (B, H*W)
+            cover = torch.gather(rows, -1, targets.cpu().reshape(b, -1)).reshape(b, n, -1)
+            if not (self.distance_prior or self.tie_noise):
+                key = torch.softmax(q, -1)  # probabilities: the scale the SINR term shares
+            key = key + self.sinr_weight * cover.to(key.device)  # a stalled agent ignores it
         if self.stall_steps:
             spread = (q.amax(-1, keepdim=True) - q.amin(-1, keepdim=True)) + 1.0
             by_distance = -dist + (q - q.amin(-1, keepdim=True)) / spread  # ties: Q, in [0, 1)

@@ -285,3 +285,32 @@ def test_prior_and_noise_must_be_non_negative_numbers(kwargs):
     name = next(iter(kwargs))
     with pytest.raises(ValueError, match=f"{name} must be a number >= 0"):
         CSPIBTShield(StayFirst(), env, **kwargs)
+
+
+def test_sinr_weight_trades_a_step_towards_the_goal_for_coverage():
+    # one agent at (1, 1) of an open 3x5 room, goal (1, 3): right is the step towards it
+    room = "\n.....\n.....\n.....\n"
+    sinr = np.zeros((3, 5), dtype=np.float32)
+    sinr[0, 1] = 1.0  # the cell above it is the only covered one
+
+    def flat(td):  # the network has no preference: softmax 0.2 for every action
+        shape = td.get(keys.VECTOR).shape[:-1]
+        td.set(ACTION_VALUE, torch.zeros(*shape, 5))
+        td.set(keys.ACTION, torch.zeros(shape, dtype=torch.int64))
+        return td
+
+    moves = {}
+    for weight in (0.0, 0.5, 2.0):
+        env = ascii_env(room, [[1, 1]], [[1, 3]])
+        # keys: right 0.2 + 0.5 = 0.7, up 0.2 - 0.5 + weight (its distance grows by one)
+        shield = CSPIBTShield(flat, env, stall_steps=0, distance_prior=0.5, tie_noise=0.0,
+                              sinr_weight=weight, sinr=sinr)
+        td = env.set_state([[1, 1]], [[1, 3]])
+        moves[weight] = int(shield(td).get(keys.ACTION).reshape(-1)[0])
+    assert moves == {0.0: 4, 0.5: 4, 2.0: 1}  # right, right, up
+    with pytest.raises(ValueError, match=r"sinr must be an \(3, 5\) map"):
+        CSPIBTShield(flat, env, sinr_weight=1.0, sinr=np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="network on"):
+        CSPIBTShield(flat, env, sinr_weight=1.0)
+    with pytest.raises(ValueError, match="sinr_weight must be a number >= 0"):
+        CSPIBTShield(flat, env, sinr_weight=-1.0)
