@@ -94,6 +94,7 @@ def leaf(key: Key) -> str:
 # Observation sizes
 SPATIAL_CHANNELS = 4  # 0 obstacles (1 off the map), 1 other agents, 2 intentions, 3 SINR
 SINR_CHANNEL = 3  # all zeros with the network off
+COST_TO_GO_CHANNEL = 4  # EnvConfig.cost_to_go: each cell's distance to the agent's own goal
 VECTOR_BASE = 3  # goal offset (drow, dcol) and the on-goal flag, before the k planned offsets
 
 
@@ -118,11 +119,14 @@ class ObservationShape:
         return self.spatial[-1]
 
 
-def observation_shape(fov_radius: int, waypoints: int) -> ObservationShape:
-    """The observation sizes of an env with field-of-view radius r and k waypoints: the one
-    place they are derived (``EnvConfig.observation_shape`` calls it)."""
+def observation_shape(fov_radius: int, waypoints: int,
+                      cost_to_go: bool = False) -> ObservationShape:
+    """The observation sizes of an env with field-of-view radius r and k waypoints (and the
+    cost-to-go channel when ``cost_to_go``): the one place they are derived
+    (``EnvConfig.observation_shape`` calls it)."""
     v = 2 * int(fov_radius) + 1
-    return ObservationShape((SPATIAL_CHANNELS, v, v), VECTOR_BASE + 2 * int(waypoints))
+    channels = SPATIAL_CHANNELS + int(bool(cost_to_go))
+    return ObservationShape((channels, v, v), VECTOR_BASE + 2 * int(waypoints))
 
 
 __all__ = [name for name in dir() if name.isupper()] + [

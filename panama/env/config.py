@@ -65,6 +65,12 @@ class EnvConfig:
         fov_radius: r; the spatial observation is (2r+1)×(2r+1).
         waypoints: k planned cells in the vector observation.
         comm_steps: m planned cells each agent broadcasts as its intention.
+        cost_to_go: add a fifth spatial channel (beyond the paper): every visible cell's
+            distance to the agent's own goal against the agent's,
+            ``0.5 + 0.5 * clip((d_agent - d_cell) / r, -1, 1)``, 0 on obstacles, off the map
+            and where the goal cannot be reached. The waypoints give one shortest path; this
+            gives every way round, which is what stepping aside or a detour needs. A policy
+            is trained for one setting (a changed observation is a new policy version).
         comm_range_factor: intentions are heard within Chebyshev range
             ``floor(comm_range_factor * fov_radius)``.
         swap_fraction: share of agent pairs (2k, 2k+1) generated as swapped (head-on) pairs in
@@ -106,6 +112,7 @@ class EnvConfig:
     waypoints: int = 5
     comm_steps: int = 5
     comm_range_factor: float = 2.0
+    cost_to_go: bool = False
     swap_fraction: float = 1.0
     uniform_fraction: float = 0.0
     map_pool_size: int = 8
@@ -160,7 +167,7 @@ class EnvConfig:
     @property
     def observation_shape(self) -> ObservationShape:
         """Per-agent observation sizes: (C, V, V) spatial, 3 + 2k vector (``panama.keys``)."""
-        return observation_shape(self.fov_radius, self.waypoints)
+        return observation_shape(self.fov_radius, self.waypoints, self.cost_to_go)
 
     @property
     def view_size(self) -> int:

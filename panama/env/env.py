@@ -193,7 +193,8 @@ class PanamaEnv(EnvBase):
             sinr = self._links.exposed.cpu()
         if self._observer is None or (self._observer.h, self._observer.w) != (h, w):
             self._observer = Observer(cfg.num_agents, h, w, cfg.fov_radius, cfg.waypoints,
-                                      cfg.comm_steps, cfg.comm_range, self.device)
+                                      cfg.comm_steps, cfg.comm_range, self.device,
+                                      cost_to_go=cfg.cost_to_go)
         self.height, self.width = h, w
         self._static = self.observer.static_layers(blocked, sinr)  # (P, 2, Hp, Wp)
         self._state = None  # a new pool: every env starts a new episode at the next reset
@@ -373,7 +374,8 @@ class PanamaEnv(EnvBase):
         def sh(x: torch.Tensor) -> torch.Tensor:  # (B, ...) -> (*batch_size, ...)
             return x if len(bs) == 1 else x.view(*bs, *x.shape[1:])
 
-        spatial = self.observer.spatial(s.cell, s.plan, s.rank)
+        spatial = self.observer.spatial(s.cell, s.plan, s.rank,
+                                        s.paths[..., 0] if self.cfg.cost_to_go else None)
         vector = self.step_backend.vector(s)
         if step is None:
             terms = zero_terms(self.reward_fn.term_names, b, n, dev)

@@ -1,5 +1,5 @@
-"""Per-agent observations (see docs/env.md): a (4, V, V) field of view and a (3 + 2k) vector
-(sizes from ``panama.keys.observation_shape``).
+"""Per-agent observations (see docs/env.md): a (4, V, V) field of view (5 with the cost-to-go
+channel) and a (3 + 2k) vector (sizes from ``panama.keys.observation_shape``).
 
 Layers live padded by r (off-map cells are obstacles) in one flat float32 buffer:
   static (P, 2, Hp, Wp), one per pool map: obstacles (1 off the map), normalized SINR on free
@@ -14,6 +14,10 @@ Intentions: agent i sees a cell of agent j's next m planned cells iff j has a hi
 (smaller rank) and is within Chebyshev range R. When r + m <= R (the default, 7 + 5 <= 14), every
 agent whose path reaches i's window is within R, so "minimum rank < rank_i" is exact; otherwise
 the pairwise rule is evaluated directly (O(N²·m), for small N).
+
+The cost-to-go channel (``EnvConfig.cost_to_go``) is per agent, not per map or env: each
+window cell is read from the agent's own distance table (one gather of V*V entries per agent)
+and the four shared channels are copied beside it.
 
 Output buffers are recycled once nobody else references them (see :class:`BufferRing`): a fresh
 multi-megabyte tensor per step costs more in page faults than the gather itself.
@@ -88,14 +92,15 @@ class Observer:
         device: where the layers live.
     """
 
-    channels = keys.SPATIAL_CHANNELS
+    channels = keys.SPATIAL_CHANNELS  # the gathered ones (cost-to-go comes on top)
 
     def __init__(self, num_agents: int, height: int, width: int, fov_radius: int, waypoints: int,
                  comm_steps: int, comm_range: int, device: torch.device | str = "cpu",
-                 reuse_buffers: bool = True) -> None:
+                 reuse_buffers: bool = True, cost_to_go: bool = False) -> None:
         self.n, self.h, self.w, self.r = num_agents, height, width, fov_radius
         self.k, self.m, self.comm_range = waypoints, comm_steps, comm_range
-        self.shape = keys.observation_shape(fov_radius, waypoints)
+        self.cost_to_go = bool(cost_to_go)
+        self.shape = keys.observation_shape(fov_radius, waypoints, cost_to_go)
         self.v = self.shape.view_size
         self.hp, self.wp = height + 2 * fov_radius, width + 2 * fov_radius
         self.plane = self.hp * self.wp
@@ -116,6 +121,10 @@ class Observer:
         self.dynamic = torch.zeros(0, 2, self.hp, self.wp, device=self.device)
         self._buffer = torch.zeros(0, device=self.device)
         self._ring = BufferRing(enabled=reuse_buffers)
+        self._out_ring = BufferRing(enabled=reuse_buffers)  # the cost-to-go observations
+        off = torch.arange(-fov_radius, fov_radius + 1, device=self.device)
+        self.window_dy = off.repeat_interleave(self.v)  # (V*V,) row offset of each window cell
+        self.window_dx = off.repeat(self.v)  # (V*V,) column offset
         self._index = torch.zeros(0, dtype=torch.int64, device=self.device)
         self._env_rows = torch.zeros(0, self.channels * self.v, dtype=torch.int64,
                                      device=self.device)
@@ -217,8 +226,8 @@ class Observer:
         return -flat.gather(1, self.plane + take(self.pad_index, cells))  # stored as -min rank
 
     # ---------------------------------------------------------------------------- observation
-    def spatial(self, cell: torch.Tensor, plan: torch.Tensor,
-                rank: torch.Tensor) -> torch.Tensor:
+    def spatial(self, cell: torch.Tensor, plan: torch.Tensor, rank: torch.Tensor,
+                distance: torch.Tensor | None = None) -> torch.Tensor:
         """Spatial observations of all agents (the vector comes from the step backend, which
         has a compiled version of :meth:`vector`).
 
@@ -226,10 +235,40 @@ class Observer:
             cell: (B, N) int64 flat cells.
             plan: (B, N, >=m) int64 planned cells.
             rank: (B, N) int64 priorities.
+            distance: (B, N, H*W) each agent's distance table (``UNREACHABLE`` = -1 where its
+                goal cannot be reached); needed with the cost-to-go channel.
 
         Returns:
-            (B, N, 4, V, V) float32.
+            (B, N, C, V, V) float32, C = 4 (5 with the cost-to-go channel).
         """
+        shared = self._shared(cell, plan, rank)
+        if not self.cost_to_go:
+            return shared
+        if distance is None:
+            raise ValueError("the cost-to-go channel needs the agents' distance tables")
+        b, n = cell.shape
+        out = self._out_ring.take((b, n, self.channels + 1, self.v, self.v), torch.float32,
+                                  self.device)
+        out[:, :, : self.channels] = shared
+        out[:, :, self.channels] = self.cost_to_go_view(cell, distance)
+        return out
+
+    def cost_to_go_view(self, cell: torch.Tensor, distance: torch.Tensor) -> torch.Tensor:
+        """(B, N, V, V) float32: ``0.5 + 0.5 * clip((d(agent) - d(cell)) / r, -1, 1)`` over the
+        window, 0 on cells off the map or without a way to the goal (obstacles included)."""
+        b, n = cell.shape
+        row = (cell // self.w).unsqueeze(-1) + self.window_dy  # (B, N, V*V)
+        col = (cell % self.w).unsqueeze(-1) + self.window_dx
+        inside = (row >= 0) & (row < self.h) & (col >= 0) & (col < self.w)
+        flat = (row.clamp(0, self.h - 1) * self.w + col.clamp(0, self.w - 1))
+        d = torch.gather(distance, -1, flat).to(torch.float32)  # (B, N, V*V)
+        here = torch.gather(distance, -1, cell.unsqueeze(-1)).to(torch.float32)  # (B, N, 1)
+        value = 0.5 + 0.5 * ((here - d) / self.r).clamp(-1.0, 1.0)
+        value = torch.where(inside & (d >= 0), value, torch.zeros_like(value))
+        return value.view(b, n, self.v, self.v)
+
+    def _shared(self, cell: torch.Tensor, plan: torch.Tensor, rank: torch.Tensor) -> torch.Tensor:
+        """The four channels read from the shared layers: (B, N, 4, V, V) float32."""
         b, n = cell.shape
         r, v = self.r, self.v
         a = b * n

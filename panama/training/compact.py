@@ -46,7 +46,8 @@ class CompactObservations(Transform):
     Args:
         spatial_shape: (C, V, V) of one spatial observation.
         binary_channels: channels whose values are exactly 0 or 1 (bit-packed).
-        quantized_channels: channels in [0, 1] stored as uint8 levels.
+        quantized_channels: channels in [0, 1] stored as uint8 levels (None: every channel
+            after the binary ones: the SINR channel, and the cost-to-go channel where there).
         vector_dtype: storage dtype of the vector observation (``float16`` or ``float32``).
         validate: check on every ``extend`` that binary channels really are 0/1, so a change of
             the observation encoding fails loudly instead of silently corrupting the buffer.
@@ -56,11 +57,14 @@ class CompactObservations(Transform):
         self,
         spatial_shape: tuple[int, int, int] = K.ObservationShape().spatial,
         binary_channels: tuple[int, ...] = (0, 1, 2),
-        quantized_channels: tuple[int, ...] = (3,),
+        quantized_channels: tuple[int, ...] | None = None,
         vector_dtype: str = "float16",
         validate: bool = True,
     ) -> None:
         super().__init__(in_keys=[], out_keys=[])
+        if quantized_channels is None:
+            quantized_channels = tuple(c for c in range(spatial_shape[0])
+                                       if c not in binary_channels)
         channels = sorted([*binary_channels, *quantized_channels])
         if channels != list(range(spatial_shape[0])):
             raise ValueError(

@@ -172,3 +172,22 @@ def test_rollout_observations_are_not_overwritten():
                                                                 "spatial"].clone()))
     for live, copy in kept:
         assert torch.equal(live, copy)
+
+
+def test_cost_to_go_channel_exact():
+    # agent 0 at (0, 0) with goal (2, 1): distances 3 at (0, 0), 2 at (0, 1) and (1, 0), 1 at
+    # (1, 1) and (2, 2), 0 at the goal; value 0.5 + 0.5 * clip((3 - d) / r, -1, 1) with r = 2
+    env = ascii_env(MAP, starts=[(0, 0), (2, 4)], goals=[(2, 1), (0, 1)], fov_radius=2,
+                    cost_to_go=True)
+    spatial = env._output(step=None)["agents", "observation", "spatial"]
+    assert spatial.shape == (2, 5, 5, 5)
+    assert spatial[0, 4].tolist() == [[0, 0, 0, 0, 0],
+                                      [0, 0, 0, 0, 0],
+                                      [0, 0, 0.5, 0.75, 0],  # (0, 2) is an obstacle
+                                      [0, 0, 0.75, 1.0, 0.75],
+                                      [0, 0, 0, 1.0, 1.0]]  # (2, 0) is an obstacle
+    plain = ascii_env(MAP, starts=[(0, 0), (2, 4)], goals=[(2, 1), (0, 1)], fov_radius=2)
+    assert torch.equal(spatial[:, :4], plain._output(step=None)["agents", "observation",
+                                                                "spatial"])
+    assert env.observation_spec["agents", "observation", "spatial"].shape == (2, 5, 5, 5)
+    assert EnvConfig(cost_to_go=True).observation_shape.spatial == (5, 15, 15)

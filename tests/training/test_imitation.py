@@ -31,10 +31,10 @@ SMALL_MODEL = QNetConfig(conv_channels=[8], conv_strides=[2], vector_hidden=[16]
 BASE = EnvConfig(map="empty-8-8", num_agents=2, fov_radius=2, waypoints=2, map_pool_size=2)
 
 
-def _rollout(e: int, t: int, n: int, v: int, d: int, seed: int = 0) -> TensorDict:
+def _rollout(e: int, t: int, n: int, v: int, d: int, seed: int = 0, c: int = 4) -> TensorDict:
     g = torch.Generator().manual_seed(seed)
-    spatial = torch.randint(0, 2, (e, t, n, 4, v, v), generator=g).float()
-    spatial[..., 3, :, :] = torch.rand((e, t, n, v, v), generator=g)
+    spatial = torch.randint(0, 2, (e, t, n, c, v, v), generator=g).float()
+    spatial[..., 3:, :, :] = torch.rand((e, t, n, c - 3, v, v), generator=g)
     return TensorDict({
         K.SPATIAL: spatial,
         K.VECTOR: torch.rand((e, t, n, d), generator=g) * 2 - 1,
@@ -60,6 +60,21 @@ def test_labels_round_trip_flags_exactly_and_keep_only_existing_steps(tmp_path: 
         assert np.array_equal(getattr(again, f), getattr(labels, f))
     both = LabelledStates.concat([labels, again.take(np.array([0, 1]))])
     assert len(both) == len(labels) + 2 and np.array_equal(both.action[-2:], labels.action[:2])
+
+
+def test_labels_keep_the_cost_to_go_channel_and_read_files_without_it(tmp_path: Path):
+    roll = _rollout(2, 4, 3, 5, 7, c=5)
+    labels = LabelledStates.from_rollout(roll)
+    spatial, _, _ = labels.decode(np.arange(len(labels)))
+    want = roll[K.SPATIAL][roll[MASK]].reshape(-1, 5, 5, 5)
+    assert spatial.shape == want.shape and torch.equal(spatial[:, :3], want[:, :3])
+    assert (spatial[:, 3:] - want[:, 3:]).abs().max() <= 1 / 510 + 1e-7
+    old = LabelledStates.from_rollout(_rollout(2, 4, 3, 5, 7))
+    np.savez(tmp_path / "old.npz", bits=old.bits, sinr=old.sinr[:, 0], vector=old.vector,
+             action=old.action, view=np.int64(5))  # the layout before the fifth channel
+    back = LabelledStates.load(tmp_path / "old.npz")
+    assert back.sinr.shape == (len(old), 1, 5, 5)
+    assert torch.equal(back.decode(np.arange(3))[0], old.decode(np.arange(3))[0])
 
 
 def test_labels_refuse_non_flag_channels_other_views_and_bad_files(tmp_path: Path):

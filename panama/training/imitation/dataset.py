@@ -1,9 +1,9 @@
 """Labelled states: a per-agent observation and the expert's action, stored compactly.
 
-One label is one agent at one step of an expert episode: its (4, V, V) view, its (3 + 2k)
+One label is one agent at one step of an expert episode: its (C, V, V) view, its (3 + 2k)
 vector and the action the planner took. Channels 0-2 of the view are exact 0/1 flags and are
-bit-packed; channel 3 (normalized SINR, zero with the network off) is quantized to uint8; the
-vector is float16 (as in the replay buffer's compact encoding, ``panama.training.compact``).
+bit-packed; the others (normalized SINR, zero with the network off; the cost-to-go channel
+where the env has it) are quantized to uint8; the vector is float16 (as in the replay buffer's compact encoding, ``panama.training.compact``).
 A 15x15 view so costs 85 + 225 + 26 + 1 bytes, so ten million labels fit in 3.4 GB.
 """
 
@@ -31,7 +31,8 @@ class LabelledStates:
 
     Attributes:
         bits: (M, bytes) uint8, channels 0-2 bit-packed (C-order over channel, row, col).
-        sinr: (M, V, V) uint8, channel 3 quantized to 255 levels.
+        sinr: (M, C - 3, V, V) uint8, channels 3.. quantized to 255 levels (the SINR channel,
+            then the cost-to-go channel where there).
         vector: (M, D) float16.
         action: (M,) uint8, the expert's action.
         view: V, the side of the view.
@@ -44,6 +45,8 @@ class LabelledStates:
     view: int
 
     def __post_init__(self) -> None:
+        if self.sinr.ndim == 3:  # files written before the cost-to-go channel: SINR alone
+            self.sinr = self.sinr[:, None]
         m = len(self.action)
         if not (len(self.bits) == len(self.sinr) == len(self.vector) == m):
             raise ValueError("labelled states: bits, sinr, vector and action differ in length")
@@ -54,7 +57,7 @@ class LabelledStates:
     @classmethod
     def empty(cls, view: int, vector_dim: int) -> LabelledStates:
         nbytes = (_BINARY * view * view + 7) // 8
-        return cls(np.zeros((0, nbytes), np.uint8), np.zeros((0, view, view), np.uint8),
+        return cls(np.zeros((0, nbytes), np.uint8), np.zeros((0, 1, view, view), np.uint8),
                    np.zeros((0, vector_dim), np.float16), np.zeros(0, np.uint8), view)
 
     @classmethod
@@ -69,7 +72,7 @@ class LabelledStates:
         flags = spatial[:, :_BINARY].reshape(len(spatial), -1)
         if not bool(((flags == 0) | (flags == 1)).all()):
             raise ValueError("labelled states: channels 0-2 of the view must be 0/1 flags")
-        sinr = (spatial[:, _BINARY].clamp(0.0, 1.0) * _LEVELS).round().to(torch.uint8)
+        sinr = (spatial[:, _BINARY:].clamp(0.0, 1.0) * _LEVELS).round().to(torch.uint8)
         return cls(pack_bits(flags).numpy(), sinr.numpy(),
                    vector.reshape(len(spatial), -1).to(torch.float16).numpy(),
                    action.reshape(-1).to(torch.uint8).numpy(), v)
@@ -89,11 +92,11 @@ class LabelledStates:
                               self.action[index], self.view)
 
     def decode(self, index: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(spatial (M, 4, V, V) float32, vector (M, D) float32, action (M,) int64) of ``index``."""
+        """(spatial (M, C, V, V) float32, vector (M, D) float32, action (M,) int64) of ``index``."""
         v = self.view
         flags = unpack_bits(torch.from_numpy(self.bits[index]), _BINARY * v * v)
         sinr = torch.from_numpy(self.sinr[index]).to(torch.float32) / _LEVELS
-        spatial = torch.cat([flags.reshape(-1, _BINARY, v, v), sinr[:, None]], 1)
+        spatial = torch.cat([flags.reshape(-1, _BINARY, v, v), sinr], 1)
         vector = torch.from_numpy(self.vector[index]).to(torch.float32)
         return spatial, vector, torch.from_numpy(self.action[index]).to(torch.int64)
 
