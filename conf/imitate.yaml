@@ -11,11 +11,12 @@ defaults:
 init_from: panama
 planner: lacam
 time_limit_s: 0.2
-rounds: 5
+rounds: 3
 updates: 30000
-# round 1 from the shielded policy's states, round 2 from the raw (greedy) one's, rounds 3-4 from
-# the raw policy drawing its actions (sample_temperature), as panama_sample runs
-aggregation: [shield, raw, sample, sample]
+# round 1 from the shielded policy's states, round 2 from the raw (greedy) one's; `sample` (the
+# raw policy drawing its actions, as panama_sample runs) measured no gain as a fourth round
+# (docs/experiments/2026-12-21-raw-sampling.md)
+aggregation: [shield, raw]
 sample_temperature: 1.5
 eval_episodes: 24
 sources:
