@@ -1,0 +1,149 @@
+"""Blackouts against makespan: the shield's SINR weight as a knob, beside the network-aware planners.
+
+    python benchmarks/tradeoff_curve.py                           # warehouse, N = 8-64, 25 scenarios
+    python benchmarks/tradeoff_curve.py --agents 8 16 --scenario-limit 5 --weights 0 1
+
+One evaluation per ``shield_sinr_weight`` of ``panama_cs`` (the policy sees its usual
+network-off observation; only the shield's ranking reads D-Net's SINR map), one of the
+network-aware planners (``lacam_net``, ``pibt_net``, network on) and one of the plain ones
+(``lacam``, ``pibt_swap``). Blackout agent-steps are measured with the same D-Net on every
+solution. Per N the table compares each policy with ``panama_cs`` at weight 0 and with
+``lacam_net`` on the instances both solved (ratios of the sums, as
+:func:`panama.evaluation.tradeoff.paired_tradeoff` defines them); the plot draws mean blackout
+agent-steps against mean makespan over the instances every policy solved, one curve for the
+weights. Writes ``tradeoff.csv``, ``tradeoff.md`` and ``tradeoff.png`` under ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import subprocess
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from panama.evaluation.config import EvalConfig
+from panama.evaluation.reports import write_csv
+from panama.evaluation.runner import run_evaluation
+from panama.evaluation.tradeoff import paired_tradeoff
+from panama.evaluation.types import ResultRow
+
+REPO = Path(__file__).resolve().parents[1]
+SHIELDED = "panama_cs"
+REFERENCE_PLANNER = "lacam_net"
+
+
+def weighted_name(weight: float) -> str:
+    return f"{SHIELDED}@{weight:g}"
+
+
+def run_all(args: argparse.Namespace) -> list[ResultRow]:
+    scen = sorted(Path(args.movingai, "scen").rglob(f"{args.map}-even-*.scen"),
+                  key=lambda p: int(p.stem.rsplit("-", 1)[1]))[: args.scenario_limit]
+    if not scen:
+        raise SystemExit(f"no {args.map}-even-*.scen under {args.movingai}/scen")
+    common = dict(scenarios=[str(p) for p in scen], map=str(Path(args.movingai, "maps")),
+                  agents=list(args.agents), max_steps=args.max_steps, link_metrics=True,
+                  time_limit_s=args.time_limit, workers=args.workers, plots=False,
+                  animations=0, save_paths=False, progress=True)
+    rows: list[ResultRow] = []
+    for weight in args.weights:
+        cfg = EvalConfig(policies=[SHIELDED], network=False, shield_sinr_weight=weight, **common)
+        run = run_evaluation(cfg, Path(args.out, f"w{weight:g}"))
+        rows += [dataclasses.replace(r, policy=weighted_name(weight)) for r in run.rows]
+    for network, planners in ((True, ["lacam_net", "pibt_net"]), (False, ["lacam", "pibt_swap"])):
+        cfg = EvalConfig(policies=planners, network=network, **common)
+        rows += run_evaluation(cfg, Path(args.out, "net" if network else "plain")).rows
+    return rows
+
+
+def table(rows: Sequence[ResultRow], map_name: str, agents: Sequence[int]) -> str:
+    policies = list(dict.fromkeys(r.policy for r in rows))
+    base = weighted_name(0.0) if weighted_name(0.0) in policies else policies[0]
+    lines = ["| N | policy | solved | blackout / makespan vs " + base + " (pairs) | blackout / "
+             "makespan vs " + REFERENCE_PLANNER + " (pairs) | mean blackout | mean makespan |",
+             "|---|---|---|---|---|---|---|"]
+    for n in agents:
+        group = [r for r in rows if r.agents == n and r.map == map_name]
+        runs = {p: [r for r in group if r.policy == p] for p in policies}
+        for p in policies:
+            solved = [r for r in runs[p] if r.solved]
+            cells = []
+            for ref in (base, REFERENCE_PLANNER):
+                t = paired_tradeoff(group, ref, p, map_name, n)
+                cells.append(f"{t.blackout_ratio:.2f} / {t.makespan_ratio:.3f} ({t.pairs})"
+                             if t.pairs and p != ref else "–")
+            mean_b = sum(r.blackout_steps for r in solved) / max(len(solved), 1)
+            mean_m = sum(r.makespan for r in solved) / max(len(solved), 1)
+            lines.append(f"| {n} | {p} | {len(solved)}/{len(runs[p])} | {cells[0]} | {cells[1]} "
+                         f"| {mean_b:.1f} | {mean_m:.1f} |")
+    return "\n".join(lines)
+
+
+def plot(rows: Sequence[ResultRow], map_name: str, agents: Sequence[int], file: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(agents), figsize=(4.2 * len(agents), 3.6), squeeze=False)
+    policies = list(dict.fromkeys(r.policy for r in rows))
+    for ax, n in zip(axes[0], agents, strict=True):
+        group = [r for r in rows if r.agents == n and r.map == map_name]
+        keys = set.intersection(*({r.instance for r in group if r.policy == p and r.solved}
+                                  for p in policies))
+        point = {}
+        for p in policies:
+            mine = [r for r in group if r.policy == p and r.instance in keys]
+            if mine:
+                point[p] = (sum(r.makespan for r in mine) / len(mine),
+                            sum(r.blackout_steps for r in mine) / len(mine))
+        curve = [point[p] for p in policies if p.startswith(SHIELDED + "@") and p in point]
+        if curve:
+            ax.plot(*zip(*curve, strict=True), "o-", label=f"{SHIELDED}, SINR weight")
+            for p in policies:
+                if p.startswith(SHIELDED + "@") and p in point:
+                    ax.annotate(p.split("@")[1], point[p], textcoords="offset points",
+                                xytext=(4, 4), fontsize=8)
+        for p, (x, y) in point.items():
+            if not p.startswith(SHIELDED + "@"):
+                ax.plot(x, y, "s", label=p)
+        ax.set_title(f"{map_name}, N = {n} ({len(keys)} instances all solved)", fontsize=9)
+        ax.set_xlabel("mean makespan")
+        ax.set_ylabel("mean blackout agent-steps")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(file, dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--movingai", default=str(REPO.parent / "shared" / "movingai"))
+    ap.add_argument("--map", default="warehouse-10-20-10-2-1")
+    ap.add_argument("--agents", type=int, nargs="+", default=[8, 16, 32, 64])
+    ap.add_argument("--weights", type=float, nargs="+", default=[0.0, 0.5, 1.0, 2.0])
+    ap.add_argument("--scenario-limit", type=int, default=25)
+    ap.add_argument("--time-limit", type=float, default=2.0, help="planner seconds")
+    ap.add_argument("--max-steps", type=int, default=1000)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default="/tmp/panama-tradeoff")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    rows = run_all(args)
+    out = Path(args.out)
+    write_csv(rows, out / "tradeoff.csv")
+    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
+                         text=True, check=False).stdout.strip() or "unknown"
+    md = (f"{args.map}, even-1..{args.scenario_limit}, revision {rev}, "
+          f"{(time.perf_counter() - t0) / 60:.0f} minutes\n\n"
+          + table(rows, args.map, args.agents))
+    (out / "tradeoff.md").write_text(md + "\n")
+    plot(rows, args.map, args.agents, out / "tradeoff.png")
+    print(md)
+    print(f"\n{out}/tradeoff.csv, tradeoff.md, tradeoff.png")
+
+
+if __name__ == "__main__":
+    main()
