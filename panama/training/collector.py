@@ -47,6 +47,7 @@ from panama.utils.compat import (
     Collector,
     MultiAsyncCollector,
     MultiSyncCollector,
+    extend_ray_connect_timeout,
     ray_collector_class,
 )
 from panama.utils.lifeline import die_with_parent
@@ -265,6 +266,7 @@ def _ray(cfg: CollectorConfig, env_cfg: EnvConfig, actor, seeds) -> BaseCollecto
     import ray
 
     RayCollector = ray_collector_class()
+    extend_ray_connect_timeout()
 
     if not ray.is_initialized():  # else TorchRL would start a default cluster of its own
         raise RuntimeError("collector=ray needs a connected Ray runtime: train() connects to "

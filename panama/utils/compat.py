@@ -192,6 +192,7 @@ def ray_collector_class() -> type:
 
 __all__ = [
     "KNOWN_GOOD",
+    "RAY_CONNECT_TIMEOUT_S",
     "SCHEME_HAS_ATOMIC",
     "SUPPORTED",
     "BaseCollector",
@@ -201,6 +202,7 @@ __all__ = [
     "ReplayExtensionError",
     "collector_kwargs",
     "describe_stack",
+    "extend_ray_connect_timeout",
     "ray_collector_class",
     "replay_extension_error",
     "replay_extension_message",
@@ -208,3 +210,26 @@ __all__ = [
     "versions",
     "weight_sync_kwargs",
 ]
+
+
+RAY_CONNECT_TIMEOUT_S = 600.0
+
+
+def extend_ray_connect_timeout(seconds: float = RAY_CONNECT_TIMEOUT_S) -> bool:
+    """Let TorchRL's Ray weight sync wait ``seconds`` for the actors to connect; False where
+    this TorchRL has no such wait to extend.
+
+    TorchRL 0.14 waits a fixed 60 s (``torchrl.weight_update._ray._DIST_TIMEOUT``, no option):
+    on a busy machine an actor's start alone (a fresh Python importing torch and the env) can
+    take longer, and the run fails with ``DistStoreError: wait timeout after 60000ms``. The
+    wait only bounds a hang; a longer one costs nothing when the actors are quick."""
+    from datetime import timedelta
+
+    try:
+        from torchrl.weight_update import _ray as sync  # private: where the wait is set
+    except ImportError:
+        return False
+    if not isinstance(getattr(sync, "_DIST_TIMEOUT", None), timedelta):
+        return False
+    sync._DIST_TIMEOUT = max(sync._DIST_TIMEOUT, timedelta(seconds=float(seconds)))
+    return True

@@ -144,3 +144,21 @@ def test_cli_trains_on_ray_stops_on_ctrl_c_and_resumes(tmp_path: Path):
     assert ends[-1]["reason"] == "total" and ends[-1]["agent_steps"] >= stopped + 512
     assert not _left_behind(again.pid, ray_tmp)
 
+
+
+def test_the_weight_sync_wait_is_extended_never_shortened():
+    from datetime import timedelta
+
+    from torchrl.weight_update import _ray as sync
+
+    from panama.utils.compat import extend_ray_connect_timeout
+
+    before = sync._DIST_TIMEOUT
+    try:
+        sync._DIST_TIMEOUT = timedelta(seconds=60)
+        assert extend_ray_connect_timeout(600)
+        assert timedelta(seconds=600) == sync._DIST_TIMEOUT
+        extend_ray_connect_timeout(30)  # a shorter wait is not applied
+        assert timedelta(seconds=600) == sync._DIST_TIMEOUT
+    finally:
+        sync._DIST_TIMEOUT = before

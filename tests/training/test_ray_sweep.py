@@ -31,7 +31,7 @@ def test_a_two_seed_sweep_runs_each_job_in_its_own_dir(tmp_path: Path):
         [sys.executable, "-m", "panama.train", "-m", "hydra/launcher=ray_local",
          "hydra.launcher.ray.init.num_cpus=2", "experiment=smoke", "collector=single",
          "seed=0,1", "total_agent_steps=256", f"hydra.sweep.dir={sweep}"],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240,
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900,  # a hang guard
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "Ray Launcher is launching 2 jobs" in proc.stdout + proc.stderr
