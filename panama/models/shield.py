@@ -120,7 +120,7 @@ class CSPIBTShield:
     def _sinr_table(env: Any, sinr: Any) -> torch.Tensor:
         """(P, H*W) float32 normalized SINR per pool map (one row when ``sinr`` is given)."""
         if sinr is not None:
-            table = torch.as_tensor(np.asarray(sinr, dtype=np.float32))
+            table = torch.tensor(np.asarray(sinr, dtype=np.float32))  # a copy: the map may be read-only
             if table.numel() != env.height * env.width:
                 raise ValueError(f"sinr must be an ({env.height}, {env.width}) map, got shape "
                                  f"{tuple(table.shape)}")
@@ -169,15 +169,15 @@ class CSPIBTShield:
         key = q
         if self.distance_prior or self.tie_noise or self.stall_steps:
             dist = torch.gather(state.paths[..., 0], -1, targets).float()  # (B, N, 5)
-        if self.distance_prior or self.tie_noise:  # probabilities: a scale the two can share
+        if self.distance_prior or self.tie_noise or self._sinr is not None:
+            key = torch.softmax(q, -1)  # probabilities: the scale the other terms share
+        if self.distance_prior or self.tie_noise:
             change = dist - state.d[..., None].float()  # -1, 0, +1 per action
-            key = torch.softmax(q, -1) - self.distance_prior * change
+            key = key - self.distance_prior * change
         if self._sinr is not None:
             rows = self._sinr[0].expand(b, -1) if len(self._sinr) == 1 \
                 else self._sinr[state.map_id.cpu()]  # (B, H*W)
             cover = torch.gather(rows, -1, targets.cpu().reshape(b, -1)).reshape(b, n, -1)
-            if not (self.distance_prior or self.tie_noise):
-                key = torch.softmax(q, -1)  # probabilities: the scale the SINR term shares
             key = key + self.sinr_weight * cover.to(key.device)  # a stalled agent ignores it
         if self.stall_steps:
             spread = (q.amax(-1, keepdim=True) - q.amin(-1, keepdim=True)) + 1.0
