@@ -1,12 +1,13 @@
-"""Blackouts against makespan: the shield's SINR weight as a knob, beside the network-aware planners.
+"""Blackouts against makespan: the shield's two coverage knobs, beside the network-aware planners.
 
     python benchmarks/tradeoff_curve.py                           # warehouse, N = 8-64, 25 scenarios
-    python benchmarks/tradeoff_curve.py --agents 8 16 --scenario-limit 5 --weights 0 1
+    python benchmarks/tradeoff_curve.py --agents 8 16 --scenario-limit 5 --weights 1 --costs 2
 
-One evaluation per ``shield_sinr_weight`` of ``panama_cs`` (the policy sees its usual
-network-off observation; only the shield's ranking reads D-Net's SINR map), one of the
-network-aware planners (``lacam_net``, ``pibt_net``, network on) and one of the plain ones
-(``lacam``, ``pibt_swap``). Blackout agent-steps are measured with the same D-Net on every
+One evaluation of ``panama_cs`` per ``shield_sinr_weight`` (``panama_cs@w<weight>``) and per
+``shield_blackout_cost`` (``panama_cs@c<cost>``), the other knob at 0, and one with both at 0
+(``panama_cs@w0``): the policy sees its usual network-off observation; only the shield's
+ranking reads D-Net's SINR map. One of the network-aware planners (``lacam_net``, ``pibt_net``,
+``pibt_swap_net``, network on) and one of the plain ones (``lacam``, ``pibt_swap``). Blackout agent-steps are measured with the same D-Net on every
 solution. Per N the table compares each policy with ``panama_cs`` at weight 0 and with
 ``lacam_net`` on the instances both solved (ratios of the sums, as
 :func:`panama.evaluation.tradeoff.paired_tradeoff` defines them); the plot draws mean blackout
@@ -35,7 +36,11 @@ REFERENCE_PLANNER = "lacam_net"
 
 
 def weighted_name(weight: float) -> str:
-    return f"{SHIELDED}@{weight:g}"
+    return f"{SHIELDED}@w{weight:g}"
+
+
+def costed_name(cost: int) -> str:
+    return f"{SHIELDED}@c{cost}"
 
 
 def run_all(args: argparse.Namespace) -> list[ResultRow]:
@@ -48,11 +53,16 @@ def run_all(args: argparse.Namespace) -> list[ResultRow]:
                   time_limit_s=args.time_limit, workers=args.workers, plots=False,
                   animations=0, save_paths=False, progress=True)
     rows: list[ResultRow] = []
-    for weight in args.weights:
-        cfg = EvalConfig(policies=[SHIELDED], network=False, shield_sinr_weight=weight, **common)
-        run = run_evaluation(cfg, Path(args.out, f"w{weight:g}"))
-        rows += [dataclasses.replace(r, policy=weighted_name(weight)) for r in run.rows]
-    for network, planners in ((True, ["lacam_net", "pibt_net"]), (False, ["lacam", "pibt_swap"])):
+    knobs = [(weighted_name(0.0), 0.0, 0)]
+    knobs += [(weighted_name(w), w, 0) for w in args.weights if w > 0]
+    knobs += [(costed_name(c), 0.0, c) for c in args.costs if c > 0]
+    for name, weight, cost in knobs:
+        cfg = EvalConfig(policies=[SHIELDED], network=False, shield_sinr_weight=weight,
+                         shield_blackout_cost=cost, **common)
+        run = run_evaluation(cfg, Path(args.out, name.split("@")[1]))
+        rows += [dataclasses.replace(r, policy=name) for r in run.rows]
+    for network, planners in ((True, ["lacam_net", "pibt_net", "pibt_swap_net"]),
+                              (False, ["lacam", "pibt_swap"])):
         cfg = EvalConfig(policies=planners, network=network, **common)
         rows += run_evaluation(cfg, Path(args.out, "net" if network else "plain")).rows
     return rows
@@ -99,15 +109,18 @@ def plot(rows: Sequence[ResultRow], map_name: str, agents: Sequence[int], file: 
             if mine:
                 point[p] = (sum(r.makespan for r in mine) / len(mine),
                             sum(r.blackout_steps for r in mine) / len(mine))
-        curve = [point[p] for p in policies if p.startswith(SHIELDED + "@") and p in point]
-        if curve:
-            ax.plot(*zip(*curve, strict=True), "o-", label=f"{SHIELDED}, SINR weight")
-            for p in policies:
-                if p.startswith(SHIELDED + "@") and p in point:
+        base = weighted_name(0.0)
+        for knob, label in (("w", "SINR weight"), ("c", "blackout cost")):
+            names = [p for p in policies if p in point and (p == base or p.startswith(
+                f"{SHIELDED}@{knob}"))]
+            if len(names) > 1:
+                ax.plot(*zip(*(point[p] for p in names), strict=True), "o-",
+                        label=f"{SHIELDED}, {label}")
+                for p in names:
                     ax.annotate(p.split("@")[1], point[p], textcoords="offset points",
                                 xytext=(4, 4), fontsize=8)
         for p, (x, y) in point.items():
-            if not p.startswith(SHIELDED + "@"):
+            if not p.startswith(SHIELDED + "@"):  # the planners: one point each
                 ax.plot(x, y, "s", label=p)
         ax.set_title(f"{map_name}, N = {n} ({len(keys)} instances all solved)", fontsize=9)
         ax.set_xlabel("mean makespan")
@@ -123,7 +136,10 @@ def main() -> None:
     ap.add_argument("--movingai", default=str(REPO.parent / "shared" / "movingai"))
     ap.add_argument("--map", default="warehouse-10-20-10-2-1")
     ap.add_argument("--agents", type=int, nargs="+", default=[8, 16, 32, 64])
-    ap.add_argument("--weights", type=float, nargs="+", default=[0.0, 0.5, 1.0, 2.0])
+    ap.add_argument("--weights", type=float, nargs="+", default=[1.0, 4.0],
+                    help="shield SINR weights (besides 0)")
+    ap.add_argument("--costs", type=int, nargs="+", default=[1, 2, 4],
+                    help="shield blackout costs (besides 0)")
     ap.add_argument("--scenario-limit", type=int, default=25)
     ap.add_argument("--time-limit", type=float, default=2.0, help="planner seconds")
     ap.add_argument("--max-steps", type=int, default=1000)

@@ -112,6 +112,10 @@ class EvalConfig:
             with ``wireless_seed``) of each move's target cell in the shield's ranking: the
             blackout / makespan knob of a deployed policy (0 = coverage only through the
             network's Q-values; ``panama.models.shield``, docs/deployment.md).
+        shield_blackout_cost: ``<policy>_cs`` entries: extra cost of a step in a blackout cell
+            (D-Net's map with ``wireless_seed``) in the distances the shield ranks by, so agents
+            detour around blackout zones where that is cheaper (an int >= 0; 0 = shortest
+            paths; ``panama.planning.coverage``, docs/deployment.md).
         sample_temperature: ``<policy>_sample`` entries: every agent draws its action from
             softmax(Q / T) each step instead of taking the argmax (> 0; the raw policy, no
             shield; ``panama.models.sampling``, docs/deployment.md for the measurement).
@@ -154,6 +158,7 @@ class EvalConfig:
     shield_distance_prior: float = DISTANCE_PRIOR
     shield_tie_noise: float = TIE_NOISE
     shield_sinr_weight: float = 0.0
+    shield_blackout_cost: int = 0
     sample_temperature: float = SAMPLE_TEMPERATURE
     device: str = "cpu"
     progress: bool = True
@@ -209,6 +214,7 @@ class EvalConfig:
         require_number("shield_distance_prior", self.shield_distance_prior, nonneg=True)
         require_number("shield_tie_noise", self.shield_tie_noise, nonneg=True)
         require_number("shield_sinr_weight", self.shield_sinr_weight, nonneg=True)
+        require_int("shield_blackout_cost", self.shield_blackout_cost, 0)
         require_number("sample_temperature", self.sample_temperature, positive=True)
         self.resume = str(self.resume) if self.resume else None
 

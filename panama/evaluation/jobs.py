@@ -81,7 +81,8 @@ def job_digest(job: Job) -> str:
     settings = asdict(job.settings)
     if not settings["shield_swap"] or job.policy.kind != "shielded":
         del settings["shield_swap"]  # added later: older journals match where it changes nothing
-    for name in ("shield_distance_prior", "shield_tie_noise", "shield_sinr_weight"):  # likewise
+    for name in ("shield_distance_prior", "shield_tie_noise", "shield_sinr_weight",
+                 "shield_blackout_cost"):  # likewise
         if not settings[name] or job.policy.kind != "shielded":
             del settings[name]
     if job.policy.kind != "sampled":  # only sampled entries depend on it
@@ -125,6 +126,7 @@ def make_jobs(
                 shield_tie_noise=float(cfg.shield_tie_noise),
                 sample_temperature=float(cfg.sample_temperature),
                 shield_sinr_weight=float(cfg.shield_sinr_weight),
+                shield_blackout_cost=int(cfg.shield_blackout_cost),
             )
             for spec in policies:
                 chunks = (

@@ -144,14 +144,14 @@ def run_env_policy(
         act: Policy = policy
         if spec.kind == "shielded":
             sinr = None
-            if settings.shield_sinr_weight:  # the ranking's coverage: D-Net's map, as measured
+            if settings.shield_sinr_weight or settings.shield_blackout_cost:  # D-Net's map, as measured
                 from panama.evaluation.links import sinr_map
 
                 sinr = sinr_map(todo[0].grid(), settings.wireless_seed)
             act = CSPIBTShield(policy, env, settings.shield_stall_steps, settings.shield_swap,
                                settings.shield_distance_prior, settings.shield_tie_noise,
                                seed=settings.seed, sinr_weight=settings.shield_sinr_weight,
-                               sinr=sinr)
+                               sinr=sinr, blackout_cost=settings.shield_blackout_cost)
         elif spec.kind == "sampled":
             act = SampledPolicy(policy, settings.sample_temperature, seed=settings.seed)
         return rollout(env, act, todo, settings.seed)

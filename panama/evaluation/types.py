@@ -66,6 +66,7 @@ class Settings:
     shield_tie_noise: float = TIE_NOISE  # EvalConfig.shield_tie_noise
     sample_temperature: float = SAMPLE_TEMPERATURE  # EvalConfig.sample_temperature
     shield_sinr_weight: float = 0.0  # EvalConfig.shield_sinr_weight
+    shield_blackout_cost: int = 0  # EvalConfig.shield_blackout_cost
 
 
 @dataclass

@@ -6,8 +6,9 @@ limits (:func:`run_pibt`, :func:`plan_pibt`). The compiled configuration generat
 :func:`~panama.mapf.pibt_kernels.set_new_config`, shared with LaCAM*, lives in
 :mod:`panama.mapf.pibt_kernels`.
 
-Registry names: ``pibt`` (classic), ``pibt_swap`` (with lacam3's swap technique) and
-``pibt_net`` (classic, with SINR-aware tie-breaking among moves towards the goal).
+Registry names: ``pibt`` (classic), ``pibt_swap`` (with lacam3's swap technique), ``pibt_net``
+(classic, with SINR-aware tie-breaking among moves towards the goal) and ``pibt_swap_net``
+(PIBT+swap whose distances charge extra for steps in blackout, so agents detour around it).
 """
 
 from __future__ import annotations
@@ -28,9 +29,13 @@ from panama.mapf.pibt_kernels import (
 from panama.mapf.types import PlanResult
 from panama.maps.grid import GridMap, as_blocked
 from panama.planning import UNREACHABLE, distance_fields
+from panama.planning.coverage import coverage_fields
 from panama.utils.warmup import swap_instance, warm_up
 
 NET_TIE_WEIGHT = 0.9  # share of the [0, 1) tie-break taken by (1 - sinr) in network-aware runs
+# pibt_swap_net's extra cost of a step in blackout (docs/deployment.md: the trade-off measured on
+# the MovingAI warehouse)
+BLACKOUT_COST = 2
 
 
 @dataclass
@@ -40,12 +45,17 @@ class Problem:
     width: int
     nbr: np.ndarray  # (V, 4) int32 free neighbours of each cell, -1 padded
     deg: np.ndarray  # (V,) int32 number of free neighbours
-    dist: np.ndarray  # (N, V) int32 BFS distance to each agent's goal; unreachable -> V + 1
+    dist: np.ndarray  # (N, V) int32 cost-to-go to each agent's goal (BFS distance, or the
+    # coverage-weighted cost with a blackout cost); unreachable -> larger than any reachable
     start: np.ndarray  # (N,) int32
     goal: np.ndarray  # (N,) int32
     tb_base: np.ndarray  # (V,) float64 deterministic part of the tie-break, in [0, 1)
     tb_scale: float  # weight of the random part of the tie-break
     reachable: bool  # every goal reachable from its start
+    scale: int = 0  # an upper bound of ``dist`` (priorities' tie-break is dist / (scale + 2))
+
+    def __post_init__(self) -> None:
+        self.scale = max(int(self.scale), int(self.nbr.shape[0]))
 
     @property
     def num_agents(self) -> int:
@@ -69,8 +79,11 @@ def prepare(
     starts: np.ndarray,
     goals: np.ndarray,
     sinr: np.ndarray | None = None,
+    blackout_cost: int = 0,
 ) -> Problem:
-    """Validate an instance and flatten it; ``sinr`` (H, W) enables the SINR tie-break."""
+    """Validate an instance and flatten it; ``sinr`` (H, W) enables the SINR tie-break, and
+    with ``blackout_cost`` > 0 its blackout cells cost that much more per step spent in them
+    (:mod:`panama.planning.coverage`)."""
     blocked = as_blocked(grid)
     h, w = blocked.shape
     starts = np.asarray(starts, dtype=np.int64).reshape(-1, 2)
@@ -87,8 +100,17 @@ def prepare(
         if len(np.unique(cells, axis=0)) != len(cells):
             raise ValueError(f"two agents share a {label} cell")
     nbr, deg = neighbour_table(np.ascontiguousarray(~blocked))
-    fields = distance_fields(grid, goals).reshape(len(goals), h * w)  # (N, V) int32
-    dist = np.where(fields == UNREACHABLE, h * w + 1, fields).astype(np.int32)
+    if blackout_cost:
+        if sinr is None:
+            raise ValueError("blackout_cost needs the map's normalized SINR (sinr=...)")
+        from panama.wireless.link import blackout_from_normalized  # loads torch: only here
+
+        black = blackout_from_normalized(np.asarray(sinr).reshape(h, w))
+        fields = coverage_fields(~blocked, goals, black, blackout_cost).reshape(len(goals), h * w)
+    else:
+        fields = distance_fields(grid, goals).reshape(len(goals), h * w)  # (N, V) int32
+    top = (1 + int(blackout_cost)) * h * w + 1  # above every reachable cost-to-go
+    dist = np.where(fields == UNREACHABLE, top, fields).astype(np.int32)
     start = (starts[:, 0] * w + starts[:, 1]).astype(np.int32)
     goal = (goals[:, 0] * w + goals[:, 1]).astype(np.int32)
     reachable = bool((fields[np.arange(len(start)), start] != UNREACHABLE).all())
@@ -98,7 +120,7 @@ def prepare(
         s = np.clip(np.asarray(sinr, dtype=np.float64).reshape(h * w), 0.0, 1.0)
         tb_base, tb_scale = NET_TIE_WEIGHT * (1.0 - s), RANDOM_TIE_SCALE - NET_TIE_WEIGHT
     dist, tb_base = np.ascontiguousarray(dist), np.ascontiguousarray(tb_base)
-    return Problem(w, nbr, deg, dist, start, goal, tb_base, float(tb_scale), reachable)
+    return Problem(w, nbr, deg, dist, start, goal, tb_base, float(tb_scale), reachable, top)
 
 
 class Workspace:
@@ -134,7 +156,7 @@ def run_pibt(
     ws = Workspace(problem.nbr.shape[0], problem.num_agents, seed)
     configs = np.empty((max_steps + 1, problem.num_agents), dtype=np.int32)  # (T+1, N)
     configs[0] = problem.start
-    prio = init_agent_priorities(problem.start, problem.dist, problem.nbr.shape[0])
+    prio = init_agent_priorities(problem.start, problem.dist, problem.scale)
     t = 0
     while t < max_steps and time.perf_counter() < deadline:
         t_end = min(t + 64, max_steps)
@@ -164,12 +186,16 @@ def plan_pibt(
     swap: bool = False,
     network_aware: bool = False,
     tiebreak: np.ndarray | None = None,
+    blackout_cost: int = 0,
 ) -> PlanResult:
     """Classic PIBT until all agents are on their goals or ``max_steps``.
 
     Args:
         swap: add lacam3's swap technique (off by default: the classic algorithm).
         network_aware: among moves towards the goal, prefer higher ``sinr`` cells (pibt_net).
+        blackout_cost: with ``network_aware``, every step spent in a blackout cell of ``sinr``
+            costs this much more than a covered one: agents detour around blackout zones where
+            that is cheaper (``pibt_swap_net``); 0 = shortest paths.
         tiebreak: (N,) a permutation of 0..N-1: order agents every step by PanamaEnv's
             priority rule (distance, then this tie-break, on-goal agents last) instead of
             PIBT's elapsed time (``pibt_swap_env``: demonstrations consistent with what the
@@ -177,7 +203,8 @@ def plan_pibt(
     """
     warmup()
     t0 = time.perf_counter()
-    problem = prepare(grid, starts, goals, sinr if network_aware else None)
+    problem = prepare(grid, starts, goals, sinr if network_aware else None,
+                      blackout_cost if network_aware and sinr is not None else 0)
     steps = 1000 if max_steps is None else int(max_steps)
     if not problem.reachable:
         configs, solved = problem.start[None].copy(), False
@@ -198,7 +225,9 @@ def plan_pibt(
         first_solution_s=wall if solved else None,
         expanded=len(configs) - 1,
         info={
-            "planner": "pibt_net" if network_aware else ("pibt_swap" if swap else "pibt"),
+            "planner": ("pibt_swap_net" if swap else "pibt_net") if network_aware
+            else ("pibt_swap" if swap else "pibt"),
+            "blackout_cost": int(blackout_cost) if network_aware and sinr is not None else 0,
             "env_priority": tiebreak is not None,
             "swap": swap,
             "reachable": problem.reachable,
@@ -224,6 +253,16 @@ def plan_pibt_net(
     return plan_pibt(grid, starts, goals, network_aware=True, **kwargs)  # type: ignore[arg-type]
 
 
+def plan_pibt_swap_net(
+    grid: GridMap | np.ndarray, starts: np.ndarray, goals: np.ndarray, **kwargs: object
+) -> PlanResult:
+    """PIBT+swap on coverage-weighted costs: a step in a blackout cell of ``sinr`` costs
+    ``1 + BLACKOUT_COST`` (``blackout_cost=`` overrides), SINR breaks the remaining ties;
+    plain PIBT+swap if sinr=None."""
+    kwargs.setdefault("blackout_cost", BLACKOUT_COST)
+    return plan_pibt(grid, starts, goals, swap=True, network_aware=True, **kwargs)  # type: ignore[arg-type]
+
+
 def plan_pibt_swap(
     grid: GridMap | np.ndarray, starts: np.ndarray, goals: np.ndarray, **kwargs: object
 ) -> PlanResult:
@@ -241,12 +280,14 @@ def plan_pibt_swap_env(
 
 
 __all__ = [
+    "BLACKOUT_COST",
     "Problem",
     "Workspace",
     "plan_pibt",
     "plan_pibt_net",
     "plan_pibt_swap",
     "plan_pibt_swap_env",
+    "plan_pibt_swap_net",
     "prepare",
     "run_pibt",
     "set_new_config",

@@ -22,6 +22,7 @@ _BUILTIN: dict[str, str] = {
     "pibt": "panama.mapf.pibt:plan_pibt",
     "pibt_net": "panama.mapf.pibt:plan_pibt_net",
     "pibt_swap": "panama.mapf.pibt:plan_pibt_swap",
+    "pibt_swap_net": "panama.mapf.pibt:plan_pibt_swap_net",
     "pibt_swap_env": "panama.mapf.pibt:plan_pibt_swap_env",
     "lacam": "panama.mapf.lacam:plan_lacam",
     "lacam_net": "panama.mapf.lacam:plan_lacam_net",

@@ -41,6 +41,16 @@ env's own link tables (network on). It is a deployment-time knob on the blackout
 trade-off: the same policy, from "ignore coverage" at 0 to "prefer covered cells over a step
 towards the goal" above the distance prior.
 
+``blackout_cost`` (beyond the paper; 0 = shortest paths): the distances the shield ranks by
+(the distance prior, the stall fallback, the swap technique's corridors) become the
+coverage-weighted cost-to-go of :mod:`panama.planning.coverage`, in which every step spent in
+a blackout cell of the SINR map (``sinr``, or the env's tables) costs ``1 + blackout_cost``: an
+agent prefers a detour through covered cells wherever it avoids more blackout steps than it
+adds steps, times ``blackout_cost``. The key's distance change is divided by the cost of the
+agent's current cell, so a step along a cheapest path changes the key by the same
+``-distance_prior`` as with plain distances. This is the knob that moves the blackout /
+makespan trade-off most (docs/deployment.md), with the same trained policy.
+
 ``swap`` (beyond the paper, on by default; False = CS-PIBT as published): PIBT+swap's technique
 on top of the ranking (:mod:`panama.mapf.cs_pibt`): an agent whose first preference is a step
 towards its goal onto an agent that must pass it head-on in a corridor steps away and pulls
@@ -69,6 +79,8 @@ from panama.mapf.cs_pibt import (
 )
 from panama.maps.grid import ACTION_DELTAS
 from panama.models.policy import ACTION_VALUE
+from panama.planning.coverage import coverage_fields
+from panama.wireless.link import blackout_from_normalized
 
 
 class CSPIBTShield:
@@ -85,13 +97,15 @@ class CSPIBTShield:
         tie_noise: size of the fresh uniform noise added to every key (0: deterministic).
         seed: the noise's generator seed.
         sinr_weight: weight of the target cell's normalized SINR in each action's key.
-        sinr: (H, W) normalized SINR in [0, 1] for ``sinr_weight`` (None: the env's tables).
+        sinr: (H, W) normalized SINR in [0, 1] for ``sinr_weight`` and ``blackout_cost``
+            (None: the env's tables).
+        blackout_cost: extra cost of a step in a blackout cell in the distances ranked by.
     """
 
     def __init__(
         self, policy: Any, env: Any, stall_steps: int = STALL_STEPS, swap: bool = SWAP,
         distance_prior: float = DISTANCE_PRIOR, tie_noise: float = TIE_NOISE, seed: int = 0,
-        sinr_weight: float = 0.0, sinr: Any = None,
+        sinr_weight: float = 0.0, sinr: Any = None, blackout_cost: int = 0,
     ) -> None:
         if stall_steps < 0:
             raise ValueError(f"stall_steps must be >= 0, got {stall_steps}")
@@ -101,6 +115,9 @@ class CSPIBTShield:
                             ("sinr_weight", sinr_weight)):
             if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
                 raise ValueError(f"{name} must be a number >= 0, got {value!r}")
+        if isinstance(blackout_cost, bool) or not isinstance(blackout_cost, int | np.integer) \
+                or blackout_cost < 0:
+            raise ValueError(f"blackout_cost must be an int >= 0, got {blackout_cost!r}")
         self.policy = policy
         self.env = env
         self.stall_steps = int(stall_steps)
@@ -108,7 +125,13 @@ class CSPIBTShield:
         self.distance_prior = float(distance_prior)
         self.tie_noise = float(tie_noise)
         self.sinr_weight = float(sinr_weight)
-        self._sinr = self._sinr_table(env, sinr) if self.sinr_weight else None
+        self.blackout_cost = int(blackout_cost)
+        needs_map = self.sinr_weight or self.blackout_cost
+        table = self._sinr_table(env, sinr) if needs_map else None
+        self._sinr = table if self.sinr_weight else None
+        self._black = None if not self.blackout_cost or table is None \
+            else torch.as_tensor(blackout_from_normalized(table.numpy()))  # (P, H*W) bool
+        self._costs: torch.Tensor | None = None  # (B, N, H*W) int32 coverage cost-to-go
         self._rng = torch.Generator().manual_seed(int(seed))
         self._priority: np.ndarray | None = None  # (B, N) float64
         self._best: torch.Tensor | None = None  # (B, N) closest approach this episode
@@ -126,7 +149,8 @@ class CSPIBTShield:
                                  f"{tuple(table.shape)}")
             return table.reshape(1, -1).clamp(0.0, 1.0)
         if env.links is None:
-            raise ValueError("sinr_weight needs an sinr map or an env with its network on")
+            raise ValueError("sinr_weight and blackout_cost need an sinr map or an env with its "
+                             "network on")
         return env.links.exposed.reshape(env.links.exposed.shape[0], -1).float().cpu()
 
     def _priorities(self, state: Any) -> np.ndarray:
@@ -141,21 +165,46 @@ class CSPIBTShield:
             self._priority[start] = fresh[start]
         return self._priority
 
-    def _stalled(self, state: Any) -> torch.Tensor:
-        """(B, N) bool: agents off their goal with no new closest approach for stall_steps."""
-        d, start = state.d, state.t == 0
+    def _cost_tables(self, state: Any) -> torch.Tensor:
+        """(B, N, H*W) int32 coverage-weighted cost-to-go of every agent's goal, built for the
+        rows at the first step of their episode (and for every row on the first call)."""
+        b, n = state.cell.shape
+        h, w = self.env.height, self.env.width
+        shape = (b, n, h * w)
+        fresh = self._costs is None or tuple(self._costs.shape) != shape
+        if fresh:
+            self._costs = torch.empty(shape, dtype=torch.int32)
+        assert self._costs is not None and self._black is not None
+        rows = range(b) if fresh else torch.nonzero(state.t.cpu() == 0).flatten().tolist()
+        free, goal = state.free.cpu(), state.goal.cpu()
+        for k in rows:
+            black = self._black[0] if len(self._black) == 1 else self._black[int(state.map_id[k])]
+            cells = goal[k].numpy()
+            goals = np.stack([cells // w, cells % w], -1)
+            fields = coverage_fields(free[k].numpy().reshape(h, w), goals,
+                                     black.numpy().reshape(h, w), self.blackout_cost)
+            self._costs[k] = torch.from_numpy(fields.reshape(n, h * w))
+        return self._costs
+
+    def _stalled(self, state: Any, d: torch.Tensor) -> torch.Tensor:
+        """(B, N) bool: agents off their goal with no new closest approach (by ``d``, their
+        distance or cost-to-go) for stall_steps."""
+        start = state.t == 0
         if self._best is None or self._best.shape != d.shape:
             self._best, self._stall = d.clone(), torch.zeros_like(d)
         assert self._stall is not None
         self._best[start], self._stall[start] = d[start], 0
-        closer = (d < self._best) | (d == 0)
+        closer = (d < self._best) | (d == 0)  # d: (B, N) float
         self._best = torch.minimum(self._best, d)
         self._stall = torch.where(closer, torch.zeros_like(d), self._stall + 1)
         return (self._stall >= self.stall_steps) & (d > 0)
 
     def _distances(self, state: Any) -> np.ndarray:
         """(B, N, H*W) int16/int32 view of the env's distance tables (the swap technique walks
-        along corridors), not copied: converting them cost more than the joint move itself."""
+        along corridors), not copied: converting them cost more than the joint move itself;
+        the coverage-weighted ones with a blackout cost."""
+        if self._costs is not None and self.blackout_cost:
+            return self._costs.numpy()
         return state.paths[..., 0].cpu().numpy()
 
     def __call__(self, td: Any) -> Any:
@@ -167,12 +216,20 @@ class CSPIBTShield:
             [bumped_targets(state.cell, torch.full_like(state.cell, a), state.free, self.env.width)
              for a in range(q.shape[-1])], -1)  # (B, N, 5) flat target per action
         key = q
-        if self.distance_prior or self.tie_noise or self.stall_steps:
+        here = state.d.float()  # (B, N) what the ranking reads as the distance now
+        if self.blackout_cost:
+            costs = self._cost_tables(state).to(targets.device)
+            dist = torch.gather(costs, -1, targets).float()  # (B, N, 5) cost-to-go per action
+            here = torch.gather(costs, -1, state.cell[..., None]).squeeze(-1).float()
+        elif self.distance_prior or self.tie_noise or self.stall_steps:
             dist = torch.gather(state.paths[..., 0], -1, targets).float()  # (B, N, 5)
         if self.distance_prior or self.tie_noise or self._sinr is not None:
             key = torch.softmax(q, -1)  # probabilities: the scale the other terms share
         if self.distance_prior or self.tie_noise:
-            change = dist - state.d[..., None].float()  # -1, 0, +1 per action
+            change = dist - here[..., None]  # -1, 0, +1 per action (plain distances)
+            if self.blackout_cost:  # a cheapest step changes it by -1 here too
+                step = here - dist.amin(-1)  # the current cell's cost, >= 1 off the goal
+                change = change / step.clamp(min=1.0)[..., None]
             key = key - self.distance_prior * change
         if self._sinr is not None:
             rows = self._sinr[0].expand(b, -1) if len(self._sinr) == 1 \
@@ -182,7 +239,7 @@ class CSPIBTShield:
         if self.stall_steps:
             spread = (q.amax(-1, keepdim=True) - q.amin(-1, keepdim=True)) + 1.0
             by_distance = -dist + (q - q.amin(-1, keepdim=True)) / spread  # ties: Q, in [0, 1)
-            key = torch.where(self._stalled(state)[..., None], by_distance, key)
+            key = torch.where(self._stalled(state, here)[..., None], by_distance, key)
         if self.tie_noise:  # fresh each step: deterministic ties let PIBT livelock
             key = key + self.tie_noise * torch.rand(key.shape, generator=self._rng)
         ranking = torch.argsort(key, dim=-1, descending=True, stable=True)  # (B, N, 5)

@@ -22,6 +22,7 @@ from panama.wireless.exposure import apply_exposure
 from panama.wireless.interface import LinkReport, NetworkView, NullNetwork
 from panama.wireless.link import (
     KAPPA_DB,
+    blackout_from_normalized,
     blackout_mask,
     cqi_from_sinr,
     noise_dbm,
@@ -56,6 +57,7 @@ __all__ = [
     "WirelessNetwork",
     "antenna_gain_dbi",
     "apply_exposure",
+    "blackout_from_normalized",
     "blackout_mask",
     "build_network",
     "cqi_from_sinr",

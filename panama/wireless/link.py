@@ -83,3 +83,16 @@ def normalize_sinr(
 def blackout_mask(sinr_db: np.ndarray, kappa_db: float = KAPPA_DB) -> np.ndarray:
     """Blackout = SINR < κ (strict)."""
     return np.asarray(sinr_db) < kappa_db
+
+
+def blackout_from_normalized(
+    norm_map: np.ndarray, lo_db: float = SINR_RANGE_DB[0], hi_db: float = SINR_RANGE_DB[1],
+    kappa_db: float = KAPPA_DB,
+) -> np.ndarray:
+    """Blackout cells of a normalized SINR map over the fixed [lo, hi] dB range (what planners
+    and the shield are given): ŝ below κ's normalized value. Exact wherever κ lies inside the
+    range (the map keeps SINR's order there); a min-max normalized map has no fixed κ."""
+    if not lo_db < kappa_db < hi_db:
+        raise ValueError(f"kappa {kappa_db} dB lies outside the normalized range [{lo_db}, {hi_db}] dB")
+    level = np.float32((kappa_db - lo_db) / (hi_db - lo_db))
+    return np.asarray(norm_map, dtype=np.float32) < level

@@ -15,6 +15,7 @@ content (``collect``), and ``run_imitation`` on the same run dir continues where
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import time
@@ -43,7 +44,7 @@ from panama.training.imitation.fit import FitConfig, agreement, fit, make_optimi
 from panama.training.imitation.sources import SourceConfig
 from panama.training.progress import RunProgress
 from panama.training.run_logger import git_revision
-from panama.utils.validate import require_int, require_number
+from panama.utils.validate import require_bool, require_int, require_number
 
 log = logging.getLogger("panama.imitation")
 STATE = "state.pt"
@@ -61,6 +62,8 @@ class ImitationConfig:
             are kept), or None for a fresh ``model`` on ``env``'s observations.
         model: the network when ``init_from`` is None.
         env: observation settings when ``init_from`` is None (map and N come from sources).
+        network: D-Net on or off in every source's env (the SINR channel the policy sees, the
+            SINR map a network-aware expert plans with); None keeps the starting policy's.
         sources: the instance families (``SourceConfig``).
         planner: the expert (a planner registry name).
         time_limit_s: the expert's anytime budget per instance.
@@ -87,6 +90,7 @@ class ImitationConfig:
     init_from: str | None = "panama"
     model: QNetConfig = field(default_factory=QNetConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
+    network: bool | None = None
     sources: list[SourceConfig] = field(default_factory=list)
     planner: str = "lacam"
     time_limit_s: float = 0.2
@@ -114,6 +118,8 @@ class ImitationConfig:
         if not self.aggregation or any(m not in AGGREGATION for m in self.aggregation):
             raise ValueError(f"imitation.aggregation: each entry must be one of {AGGREGATION}, "
                              f"got {self.aggregation}")
+        if self.network is not None:
+            require_bool("imitation.network", self.network)
         from panama.mapf.registry import available_planners
 
         if self.planner not in available_planners():
@@ -127,6 +133,14 @@ def _network(cfg: ImitationConfig) -> tuple[torch.nn.Module, QNetConfig, EnvConf
     qnet, env_cfg = load_qnet(cfg.init_from)
     model_cfg = QNetConfig(**load_checkpoint(cfg.init_from)["model_config"])
     return qnet, model_cfg, env_cfg
+
+
+def _base_env(cfg: ImitationConfig) -> tuple[torch.nn.Module, QNetConfig, EnvConfig]:
+    """The network, its config and the observation settings every source's env starts from."""
+    qnet, model_cfg, base = _network(cfg)
+    if cfg.network is not None:
+        base = dataclasses.replace(base, network=cfg.network)
+    return qnet, model_cfg, base
 
 
 def policy_checkpoint(qnet: torch.nn.Module, model_cfg: QNetConfig, env_cfg: EnvConfig,
@@ -198,7 +212,7 @@ def run_imitation(cfg: ImitationConfig, run_dir: Path, bars: RunProgress | None 
     if not (run_dir / "git_revision.txt").exists():
         (run_dir / "git_revision.txt").write_text(git_revision() + "\n")
     torch.manual_seed(cfg.seed)
-    qnet, model_cfg, base = _network(cfg)
+    qnet, model_cfg, base = _base_env(cfg)
     optimizer = make_optimizer(qnet, cfg.fit)
     rounds_file = run_dir / ROUNDS
     records = [json.loads(x) for x in rounds_file.read_text().splitlines()] \
