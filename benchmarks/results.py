@@ -32,12 +32,10 @@ from pathlib import Path
 import numpy as np
 
 from panama import pretrained
-from panama.evaluation.blackout_bound import blackout_lower_bound
 from panama.evaluation.config import EvalConfig
-from panama.evaluation.links import kappa_db, sinr_db_map
 from panama.evaluation.reports import summarize, summary_markdown, write_csv
 from panama.evaluation.runner import build_instances, run_evaluation
-from panama.evaluation.tradeoff import paired_tradeoff
+from panama.evaluation.tradeoff import instance_bounds, paired_tradeoff
 from panama.viz.plots import plot_results
 
 REPO = Path(__file__).resolve().parents[1]
@@ -64,21 +62,6 @@ def policies_for(network: bool) -> tuple[list[str], list[str]]:
     shipped = set(pretrained.available())
     have = [p for p in learned if p.removesuffix("_cs") in shipped]
     return have + list(planners), [p for p in learned if p not in have]
-
-
-def instance_bounds(cfg: EvalConfig, wireless_seed: int = 0) -> dict[str, tuple[str, int, float]]:
-    """Instance key -> (map, N, blackout lower bound summed over agents); maps without D-Net
-    deployment are left out."""
-    bounds: dict[str, tuple[str, int, float]] = {}
-    for inst in build_instances(cfg):
-        grid = inst.grid()
-        db = sinr_db_map(grid, wireless_seed)
-        if db is None:
-            continue
-        dark = np.nan_to_num(db, nan=np.inf) < kappa_db()
-        lb = blackout_lower_bound(grid.free, dark, inst.starts, inst.goals).sum()
-        bounds[inst.key] = (inst.map_name, inst.num_agents, float(lb))
-    return bounds
 
 
 def blackout_table(rows: list, bounds: dict[str, tuple[str, int, float]]) -> list[str]:
@@ -203,7 +186,7 @@ def main() -> None:
         lines += [f"Not shipped yet, so not in these tables: {', '.join(sorted(set(missing)))}.", ""]
     lines += [summary_markdown(summarize(rows), title="Summary").replace("# Summary", "## Summary"), ""]
     if cfg is not None:
-        bounds = instance_bounds(cfg)
+        bounds = instance_bounds(build_instances(cfg))
         lines += targets_section(rows, bounds)
         lines += blackout_table(rows, bounds)
     for name, file in plots.items():

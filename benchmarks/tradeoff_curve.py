@@ -26,8 +26,8 @@ from pathlib import Path
 
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.reports import write_csv
-from panama.evaluation.runner import run_evaluation
-from panama.evaluation.tradeoff import paired_tradeoff
+from panama.evaluation.runner import build_instances, run_evaluation
+from panama.evaluation.tradeoff import instance_bounds, paired_tradeoff
 from panama.evaluation.types import ResultRow
 
 REPO = Path(__file__).resolve().parents[1]
@@ -43,7 +43,10 @@ def costed_name(cost: int) -> str:
     return f"{SHIELDED}@c{cost}"
 
 
-def run_all(args: argparse.Namespace) -> list[ResultRow]:
+Bounds = dict[str, tuple[str, int, float]]  # instance key -> (map, N, blackout lower bound)
+
+
+def run_all(args: argparse.Namespace) -> tuple[list[ResultRow], Bounds]:
     scen = sorted(Path(args.movingai, "scen").rglob(f"{args.map}-even-*.scen"),
                   key=lambda p: int(p.stem.rsplit("-", 1)[1]))[: args.scenario_limit]
     if not scen:
@@ -65,10 +68,11 @@ def run_all(args: argparse.Namespace) -> list[ResultRow]:
                               (False, ["lacam", "pibt_swap"])):
         cfg = EvalConfig(policies=planners, network=network, **common)
         rows += run_evaluation(cfg, Path(args.out, "net" if network else "plain")).rows
-    return rows
+    bounds = instance_bounds(build_instances(EvalConfig(policies=["pibt"], **common)))
+    return rows, bounds
 
 
-def table(rows: Sequence[ResultRow], map_name: str, agents: Sequence[int]) -> str:
+def table(rows: Sequence[ResultRow], bounds: Bounds, map_name: str, agents: Sequence[int]) -> str:
     policies = list(dict.fromkeys(r.policy for r in rows))
     base = weighted_name(0.0) if weighted_name(0.0) in policies else policies[0]
     lines = ["| N | policy | solved | blackout / makespan vs " + base + " (pairs) | blackout / "
@@ -88,10 +92,17 @@ def table(rows: Sequence[ResultRow], map_name: str, agents: Sequence[int]) -> st
             mean_m = sum(r.makespan for r in solved) / max(len(solved), 1)
             lines.append(f"| {n} | {p} | {len(solved)}/{len(runs[p])} | {cells[0]} | {cells[1]} "
                          f"| {mean_b:.1f} | {mean_m:.1f} |")
-    return "\n".join(lines)
+        lb = [b for m, k, b in bounds.values() if m == map_name and k == n]
+        if lb:
+            lines.append(f"| {n} | lower bound | {len(lb)} instances | – | – | "
+                         f"{sum(lb) / len(lb):.1f} | – |")
+    return "\n".join(lines) + ("\n\nLower bound: per agent the fewest blackout steps over paths "
+                               "at most 10 % longer than its shortest, other agents ignored, "
+                               "summed; mean over all instances." if bounds else "")
 
 
-def plot(rows: Sequence[ResultRow], map_name: str, agents: Sequence[int], file: Path) -> None:
+def plot(rows: Sequence[ResultRow], bounds: Bounds, map_name: str, agents: Sequence[int],
+         file: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -122,6 +133,9 @@ def plot(rows: Sequence[ResultRow], map_name: str, agents: Sequence[int], file: 
         for p, (x, y) in point.items():
             if not p.startswith(SHIELDED + "@"):  # the planners: one point each
                 ax.plot(x, y, "s", label=p)
+        lb = [bounds[k][2] for k in keys if k in bounds]
+        if lb and len(lb) == len(keys):
+            ax.axhline(sum(lb) / len(lb), color="grey", ls="--", lw=1, label="lower bound")
         ax.set_title(f"{map_name}, N = {n} ({len(keys)} instances all solved)", fontsize=9)
         ax.set_xlabel("mean makespan")
         ax.set_ylabel("mean blackout agent-steps")
@@ -147,16 +161,16 @@ def main() -> None:
     ap.add_argument("--out", default="/tmp/panama-tradeoff")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    rows = run_all(args)
+    rows, bounds = run_all(args)
     out = Path(args.out)
     write_csv(rows, out / "tradeoff.csv")
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
                          text=True, check=False).stdout.strip() or "unknown"
     md = (f"{args.map}, even-1..{args.scenario_limit}, revision {rev}, "
           f"{(time.perf_counter() - t0) / 60:.0f} minutes\n\n"
-          + table(rows, args.map, args.agents))
+          + table(rows, bounds, args.map, args.agents))
     (out / "tradeoff.md").write_text(md + "\n")
-    plot(rows, args.map, args.agents, out / "tradeoff.png")
+    plot(rows, bounds, args.map, args.agents, out / "tradeoff.png")
     print(md)
     print(f"\n{out}/tradeoff.csv, tradeoff.md, tradeoff.png")
 

@@ -5,7 +5,7 @@ same instances: means over each policy's own solved runs would mix instances (th
 solves the harder instances looks worse). :func:`paired_tradeoff` pairs the rows of the two
 policies by (instance, seed) within one (map, N) group, keeps the pairs both solved, and
 returns the ratios of the sums, next to the blackout lower bound of the same instances when one
-is given.
+is given (:func:`instance_bounds`).
 """
 
 from __future__ import annotations
@@ -14,6 +14,11 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
+from panama.evaluation.blackout_bound import blackout_lower_bound
+from panama.evaluation.instances import Instance
+from panama.evaluation.links import kappa_db, sinr_db_map
 from panama.evaluation.types import ResultRow
 
 
@@ -84,4 +89,21 @@ def paired_tradeoff(
     )
 
 
-__all__ = ["Tradeoff", "paired_tradeoff"]
+def instance_bounds(
+    instances: Sequence[Instance], wireless_seed: int = 0
+) -> dict[str, tuple[str, int, float]]:
+    """Instance key -> (map, N, blackout lower bound summed over agents) with D-Net's map for
+    ``wireless_seed``; maps D-Net cannot deploy on are left out."""
+    bounds: dict[str, tuple[str, int, float]] = {}
+    for inst in instances:
+        grid = inst.grid()
+        db = sinr_db_map(grid, wireless_seed)
+        if db is None:
+            continue
+        dark = np.nan_to_num(db, nan=np.inf) < kappa_db()
+        lb = blackout_lower_bound(grid.free, dark, inst.starts, inst.goals).sum()
+        bounds[inst.key] = (inst.map_name, inst.num_agents, float(lb))
+    return bounds
+
+
+__all__ = ["Tradeoff", "instance_bounds", "paired_tradeoff"]

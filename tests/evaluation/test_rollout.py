@@ -136,7 +136,8 @@ def test_shield_settings_reach_the_shield(monkeypatch: pytest.MonkeyPatch):
 
     class Spy(rollout_mod.CSPIBTShield):
         def __init__(self, policy, env, stall_steps, swap, prior, noise, seed, **kw):
-            seen.append((stall_steps, swap, prior, noise, seed, kw["sinr_weight"]))
+            seen.append((stall_steps, swap, prior, noise, seed, kw["sinr_weight"],
+                         kw["blackout_cost"]))
             super().__init__(policy, env, stall_steps, swap, prior, noise, seed, **kw)
 
     def q_values(td):  # FollowPlan's action on top
@@ -151,11 +152,14 @@ def test_shield_settings_reach_the_shield(monkeypatch: pytest.MonkeyPatch):
     for swap in (False, True):
         settings = Settings(max_steps=12, time_limit_s=1.0, seed=4, network=False,
                             shield_stall_steps=3, shield_swap=swap, shield_distance_prior=0.25,
-                            shield_tie_noise=0.125, shield_sinr_weight=0.5 * swap)
+                            shield_tie_noise=0.125, shield_sinr_weight=0.5 * swap,
+                            shield_blackout_cost=2 * swap)
         outs = run_env_policy(spec, [A, B], settings)
-        assert not outs[0].error and seen[-1] == (3, swap, 0.25, 0.125, 4, 0.5 * swap)
+        assert not outs[0].error, outs[0].error
+        assert seen[-1] == (3, swap, 0.25, 0.125, 4, 0.5 * swap, 2 * swap)
     for field, values in (("shield_swap", (False, True)), ("shield_distance_prior", (0.0, 0.5)),
-                          ("shield_tie_noise", (0.0, 0.5)), ("shield_sinr_weight", (0.0, 1.0))):
+                          ("shield_tie_noise", (0.0, 0.5)), ("shield_sinr_weight", (0.0, 1.0)),
+                          ("shield_blackout_cost", (0, 2))):
         jobs = [make_jobs(EvalConfig(**{field: value}, progress=False), [A],
                           [spec, resolve_policy("pibt")]) for value in values]
         assert job_digest(jobs[0][0]) != job_digest(jobs[1][0])  # a resume never mixes them
@@ -163,6 +167,8 @@ def test_shield_settings_reach_the_shield(monkeypatch: pytest.MonkeyPatch):
     assert EvalConfig(shield_swap="true").shield_swap is True
     with pytest.raises(ValueError, match="shield_swap"):
         EvalConfig(shield_swap="maybe")
+    with pytest.raises(ValueError, match="shield_blackout_cost must be an int >= 0"):
+        EvalConfig(shield_blackout_cost=1.5)
 
 
 def test_sampled_entries_draw_with_the_settings_temperature(monkeypatch: pytest.MonkeyPatch):

@@ -215,3 +215,39 @@ def test_random_instances_never_break_the_rules(seed, swap, net):
         assert report.ok, report.errors
     else:
         assert {v.kind for v in report.violations} <= {"goal"}, report.errors
+
+
+RING = parse_ascii("""
+.....
+.###.
+.....
+""")  # top left to top right: 4 steps along the top, 8 around
+
+
+@pytest.mark.parametrize(("cost", "makespan"), [(0, 4), (1, 4), (2, 8), (5, 8)])
+def test_pibt_swap_net_detours_when_blackout_costs_more_than_the_detour(cost, makespan):
+    sinr = np.ones((3, 5))
+    sinr[0, 1:4] = 0.0  # three blackout cells on the short way: 1 + 3 (1 + c) against 8
+    res = get_planner("pibt_swap_net")(RING, [[0, 0]], [[0, 4]], sinr=sinr, blackout_cost=cost,
+                                       seed=0, max_steps=20)
+    assert res.solved and res.makespan == makespan and res.info["blackout_cost"] == cost
+    in_blackout = sum(sinr[r, c] == 0.0 for r, c in res.paths[:, 0])
+    assert in_blackout == (3 if makespan == 4 else 0)
+    assert res.info["planner"] == "pibt_swap_net"
+    # the registry's default cost is BLACKOUT_COST; without a map it is plain PIBT+swap
+    assert get_planner("pibt_swap_net")(RING, [[0, 0]], [[0, 4]], sinr=sinr).makespan == 8
+    assert get_planner("pibt_swap_net")(RING, [[0, 0]], [[0, 4]]).makespan == 4
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1), cost=st.integers(1, 4))
+def test_coverage_weighted_pibt_never_breaks_the_rules(seed, cost):
+    grid, starts, goals = random_instance(seed, 8, 12)
+    sinr = np.random.default_rng(seed).random(grid.shape)
+    res = plan_pibt(grid, starts, goals, seed=seed, max_steps=80, swap=True, sinr=sinr,
+                    network_aware=True, blackout_cost=cost)
+    report = validate_solution(grid, starts, goals, res.paths)
+    if res.solved:
+        assert report.ok, report.errors
+    else:
+        assert {v.kind for v in report.violations} <= {"goal"}, report.errors

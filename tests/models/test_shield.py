@@ -314,3 +314,44 @@ def test_sinr_weight_trades_a_step_towards_the_goal_for_coverage():
         CSPIBTShield(flat, env, sinr_weight=1.0)
     with pytest.raises(ValueError, match="sinr_weight must be a number >= 0"):
         CSPIBTShield(flat, env, sinr_weight=-1.0)
+
+
+RING = "\n.....\n.###.\n.....\n"  # top left to top right: 4 steps along the top, 8 around
+
+
+def _ring_episode(cost: int, sinr: np.ndarray, steps: int = 12):
+    """One agent (0, 0) -> (0, 4) under a network with no preference; its positions."""
+    def flat(td):  # softmax 0.2 for every action: the shield's distances decide
+        shape = td.get(keys.VECTOR).shape[:-1]
+        td.set(ACTION_VALUE, torch.zeros(*shape, 5))
+        td.set(keys.ACTION, torch.zeros(shape, dtype=torch.int64))
+        return td
+
+    env = ascii_env(RING, [[0, 0]], [[0, 4]], max_steps=steps)
+    shield = CSPIBTShield(flat, env, stall_steps=2, distance_prior=0.5, tie_noise=0.0,
+                          sinr=sinr, blackout_cost=cost)
+    td = env.set_state([[0, 0]], [[0, 4]])
+    path = [positions(env)[0]]
+    for _ in range(steps):
+        td = env.step(shield(td))
+        path.append(positions(env)[0])
+        if bool(td.get(("next", keys.TERMINATED)).all()):
+            break
+        td = td.get("next")
+    return path
+
+
+def test_blackout_cost_detours_around_blackout_where_it_is_cheaper():
+    sinr = np.ones((3, 5), dtype=np.float32)
+    sinr[0, 1:4] = 0.0  # the top row's middle is in blackout (below kappa's normalized 0.038)
+    top = [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4)]
+    around = [(0, 0), (1, 0), (2, 0), (2, 1), (2, 2), (2, 3), (2, 4), (1, 4), (0, 4)]
+    assert _ring_episode(0, sinr) == top  # shortest path: 3 blackout steps
+    assert _ring_episode(1, sinr) == top  # 1 + 3 x 2 = 7 < 8: still the top row
+    assert _ring_episode(2, sinr) == around  # 1 + 3 x 3 = 10 > 8: around, never in blackout
+    assert _ring_episode(2, np.ones((3, 5), dtype=np.float32)) == top  # nothing to avoid
+    env = ascii_env(RING, [[0, 0]], [[0, 4]])
+    with pytest.raises(ValueError, match="blackout_cost must be an int >= 0"):
+        CSPIBTShield(StayFirst(), env, sinr=sinr, blackout_cost=1.5)
+    with pytest.raises(ValueError, match="network on"):
+        CSPIBTShield(StayFirst(), env, blackout_cost=1)
