@@ -2,6 +2,7 @@
 
     python benchmarks/tradeoff_curve.py                           # warehouse, N = 8-64, 25 scenarios
     python benchmarks/tradeoff_curve.py --agents 8 16 --scenario-limit 5 --weights 1 --costs 2
+    python benchmarks/tradeoff_curve.py --map room-32-32-4 --generated 25   # no .scen needed
 
 One evaluation of ``panama_cs`` per ``shield_sinr_weight`` (``panama_cs@w<weight>``) and per
 ``shield_blackout_cost`` (``panama_cs@c<cost>``), the other knob at 0, and one with both at 0
@@ -23,6 +24,7 @@ import subprocess
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.reports import write_csv
@@ -46,13 +48,27 @@ def costed_name(cost: int) -> str:
 Bounds = dict[str, tuple[str, int, float]]  # instance key -> (map, N, blackout lower bound)
 
 
-def run_all(args: argparse.Namespace) -> tuple[list[ResultRow], Bounds]:
+def instances_of(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
+    """The EvalConfig fields naming the instances, and how the table names them."""
+    if args.generated:
+        map_file = Path(args.movingai, "maps", f"{args.map}.map")
+        if not map_file.is_file():
+            raise SystemExit(f"no {map_file}")
+        return ({"instances": {"family": str(map_file), "count": args.generated,
+                               "swap_fraction": 0.0}},
+                f"{args.generated} instances, random starts and goals on the MovingAI map")
     scen = sorted(Path(args.movingai, "scen").rglob(f"{args.map}-even-*.scen"),
                   key=lambda p: int(p.stem.rsplit("-", 1)[1]))[: args.scenario_limit]
     if not scen:
-        raise SystemExit(f"no {args.map}-even-*.scen under {args.movingai}/scen")
-    common = dict(scenarios=[str(p) for p in scen], map=str(Path(args.movingai, "maps")),
-                  agents=list(args.agents), max_steps=args.max_steps, link_metrics=True,
+        raise SystemExit(f"no {args.map}-even-*.scen under {args.movingai}/scen "
+                         "(--generated K: K instances with random starts and goals on its map)")
+    return ({"scenarios": [str(p) for p in scen], "map": str(Path(args.movingai, "maps"))},
+            f"even-1..{len(scen)}")
+
+
+def run_all(args: argparse.Namespace) -> tuple[list[ResultRow], Bounds]:
+    which, _ = instances_of(args)
+    common = dict(**which, agents=list(args.agents), max_steps=args.max_steps, link_metrics=True,
                   time_limit_s=args.time_limit, workers=args.workers, plots=False,
                   animations=0, save_paths=False, progress=True)
     rows: list[ResultRow] = []
@@ -155,6 +171,9 @@ def main() -> None:
     ap.add_argument("--costs", type=int, nargs="+", default=[1, 2, 4],
                     help="shield blackout costs (besides 0)")
     ap.add_argument("--scenario-limit", type=int, default=25)
+    ap.add_argument("--generated", type=int, default=0,
+                    help="K > 0: K instances with random starts and goals on the map instead "
+                         "of its even scenarios")
     ap.add_argument("--time-limit", type=float, default=2.0, help="planner seconds")
     ap.add_argument("--max-steps", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=2)
@@ -166,7 +185,7 @@ def main() -> None:
     write_csv(rows, out / "tradeoff.csv")
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
                          text=True, check=False).stdout.strip() or "unknown"
-    md = (f"{args.map}, even-1..{args.scenario_limit}, revision {rev}, "
+    md = (f"{args.map}, {instances_of(args)[1]}, revision {rev}, "
           f"{(time.perf_counter() - t0) / 60:.0f} minutes\n\n"
           + table(rows, bounds, args.map, args.agents))
     (out / "tradeoff.md").write_text(md + "\n")

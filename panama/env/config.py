@@ -95,6 +95,13 @@ class EnvConfig:
         starts / goals: explicit (row, col) starts and goals, used every episode (on the first
             pool map); both or neither.
         network: turn D-Net on (SINR channel, network reward, link metrics).
+        blackout_cost: with the network on (beyond the paper; 0 = shortest paths): every step
+            an agent holds a blackout cell costs ``1 + blackout_cost`` in the env's distances
+            (``panama.planning.coverage``), so the planned path, i.e. the waypoints in the
+            observation, the intentions others see, the priorities and the shaping potential,
+            detours around blackout zones where that costs fewer steps than it saves blackout
+            steps, times the cost. A policy trained with it follows such waypoints; the value
+            at deployment is the blackout / makespan knob.
         wireless: D-Net parameters (a ``WirelessConfig`` or a dict of its fields); ``None`` =
             ``panama.wireless.WirelessConfig()`` with the map family's default deployment.
         reward: reward weights.
@@ -120,6 +127,7 @@ class EnvConfig:
     starts: list[list[int]] | None = None
     goals: list[list[int]] | None = None
     network: bool = False
+    blackout_cost: int = 0
     # a panama.wireless.WirelessConfig or a dict of its fields; typed Any so that Hydra/OmegaConf
     # need not import D-Net (it is imported lazily, only when the network is on)
     wireless: Any = None
@@ -141,6 +149,11 @@ class EnvConfig:
         require_range(f"{owner}.swap_fraction", self.swap_fraction, 0.0, 1.0)
         require_range(f"{owner}.uniform_fraction", self.uniform_fraction, 0.0, 1.0)
         require_bool(f"{owner}.network", self.network)
+        require_int(f"{owner}.blackout_cost", self.blackout_cost, 0)
+        if self.blackout_cost and not self.network:
+            raise ValueError(f"{owner}.blackout_cost needs the network on (network=true): the "
+                             f"blackout cells come from D-Net's map, got blackout_cost="
+                             f"{self.blackout_cost} with network=false")
         if isinstance(self.reward, Mapping):
             self.reward = RewardConfig(**self.reward)
         if not isinstance(self.reward, RewardConfig):

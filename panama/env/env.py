@@ -28,7 +28,7 @@ from panama.env.backends import StepBackend, make_backend
 from panama.env.config import EnvConfig
 from panama.env.conflicts import move_table
 from panama.env.episodes import hand_built, merge_partial_reset, start_episodes
-from panama.env.fields import FIELD_STORE, table_dtype
+from panama.env.fields import FIELD_STORE, StepCosts, table_dtype
 from panama.env.generator import InstanceGenerator, make_generator
 from panama.env.metrics import episode_spec, episode_values, info_spec, info_values
 from panama.env.network import LinkTables, NetworkBuilder, default_builder, link_tables, link_values
@@ -199,6 +199,11 @@ class PanamaEnv(EnvBase):
         self._static = self.observer.static_layers(blocked, sinr)  # (P, 2, Hp, Wp)
         self._state = None  # a new pool: every env starts a new episode at the next reset
         self._pool_free = (~blocked).reshape(len(pool), h * w).to(self.device)  # (P, H*W)
+        self._pool_costs: list[StepCosts] | None = None  # per pool map, with a blackout cost
+        if cfg.blackout_cost and self._links is not None:
+            dark = self._links.blackout.reshape(len(pool), h, w).cpu().numpy()
+            self._pool_costs = [StepCosts.of(g.free, dark[m], cfg.blackout_cost)
+                                for m, g in enumerate(pool)]
         moves = move_table(self._pool_free, w).reshape(-1)  # (P*H*W*5,) bumped targets
         self.step_backend.bind(self.observer, moves, self._links)
         self._pool_seed = seed
@@ -230,7 +235,8 @@ class PanamaEnv(EnvBase):
 
     def _allocate(self) -> None:
         b, n, hw = self._nb, self.num_agents, self.height * self.width
-        self._state = EnvState.empty(b, n, hw, self._plan_len, self.device, table_dtype(hw))
+        self._state = EnvState.empty(b, n, hw, self._plan_len, self.device,
+                                     table_dtype(hw, self.cfg.blackout_cost))
         self.observer.allocate(b, self._static)
         self.step_backend.allocate(b)
 
@@ -310,7 +316,7 @@ class PanamaEnv(EnvBase):
         tiebreak = np.stack([self._rng.permutation(self.num_agents) for _ in tasks])
         start_episodes(self.state, self.observer, rows, self._pool, self._pool_free,
                        np.array([t.map_index for t in tasks]), np.stack([t.starts for t in tasks]),
-                       np.stack([t.goals for t in tasks]), tiebreak)
+                       np.stack([t.goals for t in tasks]), tiebreak, self._pool_costs)
 
     def set_state(self, starts: np.ndarray, goals: np.ndarray, tiebreak: np.ndarray | None = None,
                   env_ids: Sequence[int] | None = None, map_index: int = 0) -> TensorDictBase:
@@ -339,7 +345,7 @@ class PanamaEnv(EnvBase):
         st, gl, tb = hand_built(self._pool[map_index], starts, goals, tiebreak, r, self.num_agents)
         rows = torch.as_tensor(ids, dtype=torch.int64, device=self.device)
         start_episodes(self.state, self.observer, rows, self._pool, self._pool_free,
-                       np.full(r, map_index), st, gl, tb)
+                       np.full(r, map_index), st, gl, tb, self._pool_costs)
         return self._output(step=None)
 
     # ---------------------------------------------------------------------------------- step

@@ -4,14 +4,14 @@ merge. Shared by every step backend: a reset is torch ops and table look-ups on 
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Collection, Sequence
 
 import numpy as np
 import torch
 from tensordict import TensorDictBase
 
 from panama import keys
-from panama.env.fields import FIELD_STORE, path_rows
+from panama.env.fields import FIELD_STORE, StepCosts, path_rows
 from panama.env.observer import Observer
 from panama.env.priority import priority_ranks
 from panama.env.types import EnvState
@@ -20,18 +20,22 @@ from panama.maps import GridMap, first_duplicate
 
 def start_episodes(state: EnvState, observer: Observer, rows: torch.Tensor, pool: list[GridMap],
                    pool_free: torch.Tensor, map_ids: np.ndarray, starts: np.ndarray,
-                   goals: np.ndarray, tiebreak: np.ndarray) -> None:
+                   goals: np.ndarray, tiebreak: np.ndarray,
+                   pool_costs: Sequence[StepCosts] | None = None) -> None:
     """Start new episodes in env rows (R,) of ``state`` and of the observer's layers.
 
     Args:
         pool, pool_free: the pool maps and their (P, H*W) bool passable cells.
         map_ids: (R,) pool map of each row; starts, goals: (R, N, 2) int (row, col);
             tiebreak: (R, N) permutations of 0..N-1.
+        pool_costs: per pool map, the step costs of the coverage-weighted distances (the
+            env's ``blackout_cost``); None: shortest paths.
     """
     s, dev, w = state, state.cell.device, pool[0].shape[1]
     plan_len = s.plan.shape[-1]
     for r, m, g in zip(rows.tolist(), map_ids, goals, strict=True):
-        FIELD_STORE.lookup(pool[int(m)], g, plan_len, out=s.paths[r])
+        FIELD_STORE.lookup(pool[int(m)], g, plan_len, out=s.paths[r],
+                           costs=None if pool_costs is None else pool_costs[int(m)])
     st = torch.as_tensor(starts, dtype=torch.int64, device=dev)
     gl = torch.as_tensor(goals, dtype=torch.int64, device=dev)
     cell, goal = st[..., 0] * w + st[..., 1], gl[..., 0] * w + gl[..., 1]  # (R, N)

@@ -116,6 +116,10 @@ class EvalConfig:
             (D-Net's map with ``wireless_seed``) in the distances the shield ranks by, so agents
             detour around blackout zones where that is cheaper (an int >= 0; 0 = shortest
             paths; ``panama.planning.coverage``, docs/deployment.md).
+        blackout_cost: learned policies with the network on: the env's ``blackout_cost`` (the
+            coverage-weighted distances behind the observation's waypoints, ``EnvConfig``);
+            None = each policy's own (its card's env config), an int >= 0 overrides it: the
+            blackout / makespan knob of a policy trained with one. Planners ignore it.
         sample_temperature: ``<policy>_sample`` entries: every agent draws its action from
             softmax(Q / T) each step instead of taking the argmax (> 0; the raw policy, no
             shield; ``panama.models.sampling``, docs/deployment.md for the measurement).
@@ -159,6 +163,7 @@ class EvalConfig:
     shield_tie_noise: float = TIE_NOISE
     shield_sinr_weight: float = 0.0
     shield_blackout_cost: int = 0
+    blackout_cost: int | None = None
     sample_temperature: float = SAMPLE_TEMPERATURE
     device: str = "cpu"
     progress: bool = True
@@ -215,6 +220,8 @@ class EvalConfig:
         require_number("shield_tie_noise", self.shield_tie_noise, nonneg=True)
         require_number("shield_sinr_weight", self.shield_sinr_weight, nonneg=True)
         require_int("shield_blackout_cost", self.shield_blackout_cost, 0)
+        if self.blackout_cost is not None:
+            require_int("blackout_cost", self.blackout_cost, 0)
         require_number("sample_temperature", self.sample_temperature, positive=True)
         self.resume = str(self.resume) if self.resume else None
 

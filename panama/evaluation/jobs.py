@@ -85,6 +85,8 @@ def job_digest(job: Job) -> str:
                  "shield_blackout_cost"):  # likewise
         if not settings[name] or job.policy.kind != "shielded":
             del settings[name]
+    if settings["blackout_cost"] is None or not job.policy.learned:  # added later, likewise
+        del settings["blackout_cost"]
     if job.policy.kind != "sampled":  # only sampled entries depend on it
         del settings["sample_temperature"]
     spec = {
@@ -127,6 +129,7 @@ def make_jobs(
                 sample_temperature=float(cfg.sample_temperature),
                 shield_sinr_weight=float(cfg.shield_sinr_weight),
                 shield_blackout_cost=int(cfg.shield_blackout_cost),
+                blackout_cost=None if cfg.blackout_cost is None else int(cfg.blackout_cost),
             )
             for spec in policies:
                 chunks = (

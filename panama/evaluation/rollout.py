@@ -67,6 +67,9 @@ def instance_env(base: EnvConfig, instances: Sequence[Instance], settings: Setti
         num_agents=first.num_agents,
         max_steps=settings.max_steps,
         network=settings.network,
+        # the policy's own coverage cost unless the run sets one; none without the network
+        blackout_cost=(base.blackout_cost if settings.blackout_cost is None
+                       else settings.blackout_cost) if settings.network else 0,
         scenario=None,
         starts=None,
         goals=None,

@@ -67,6 +67,7 @@ class Settings:
     sample_temperature: float = SAMPLE_TEMPERATURE  # EvalConfig.sample_temperature
     shield_sinr_weight: float = 0.0  # EvalConfig.shield_sinr_weight
     shield_blackout_cost: int = 0  # EvalConfig.shield_blackout_cost
+    blackout_cost: int | None = None  # EvalConfig.blackout_cost
 
 
 @dataclass

@@ -226,10 +226,10 @@ class CSPIBTShield:
         if self.distance_prior or self.tie_noise or self._sinr is not None:
             key = torch.softmax(q, -1)  # probabilities: the scale the other terms share
         if self.distance_prior or self.tie_noise:
-            change = dist - here[..., None]  # -1, 0, +1 per action (plain distances)
-            if self.blackout_cost:  # a cheapest step changes it by -1 here too
-                step = here - dist.amin(-1)  # the current cell's cost, >= 1 off the goal
-                change = change / step.clamp(min=1.0)[..., None]
+            # per step of the current cell's cost (1 with plain distances; with coverage-weighted
+            # ones, the shield's or the env's, a cheapest step changes the key by -prior too)
+            step = (here - dist.amin(-1)).clamp(min=1.0)  # >= 1 off the goal
+            change = (dist - here[..., None]) / step[..., None]  # -1, 0, +1 with plain distances
             key = key - self.distance_prior * change
         if self._sinr is not None:
             rows = self._sinr[0].expand(b, -1) if len(self._sinr) == 1 \

@@ -100,6 +100,17 @@ def step_costs(free: np.ndarray, blackout: np.ndarray, blackout_cost: int) -> np
     return np.where(blackout & free, 1 + int(blackout_cost), 1).astype(np.int32)
 
 
+def cost_fields(free: np.ndarray, cost: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """Per goal, every cell's cost-to-go with ``cost`` (H, W) int >= 1 per step held in a cell
+    (:func:`step_costs`); (A, H, W) int32, ``UNREACHABLE`` where the goal cannot be reached."""
+    free = np.ascontiguousarray(free, dtype=bool)
+    cost = np.ascontiguousarray(cost, dtype=np.int32)
+    if cost.shape != free.shape or (cost[free] < 1).any():
+        raise ValueError(f"cost must be an int >= 1 per free cell of the {free.shape} map")
+    goals = np.ascontiguousarray(np.asarray(goals, dtype=np.int64).reshape(-1, 2))
+    return _cost_fields(free, cost, goals)
+
+
 def coverage_fields(
     free: np.ndarray, goals: np.ndarray, blackout: np.ndarray, blackout_cost: int
 ) -> np.ndarray:
@@ -114,10 +125,7 @@ def coverage_fields(
     Returns:
         (A, H, W) int32; ``UNREACHABLE`` (-1) on obstacles and on cells cut off from the goal.
     """
-    free = np.ascontiguousarray(free, dtype=bool)
-    cost = step_costs(free, blackout, blackout_cost)
-    goals = np.ascontiguousarray(np.asarray(goals, dtype=np.int64).reshape(-1, 2))
-    return _cost_fields(free, cost, goals)
+    return cost_fields(free, step_costs(free, blackout, blackout_cost), goals)
 
 
-__all__ = ["UNREACHABLE", "coverage_fields", "step_costs"]
+__all__ = ["UNREACHABLE", "cost_fields", "coverage_fields", "step_costs"]

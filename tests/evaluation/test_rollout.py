@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -208,3 +209,19 @@ def test_sample_suffix_names_a_sampled_checkpoint():
     assert resolve_policy("panama").target == spec.target
     with pytest.raises(ValueError, match="_sample"):
         resolve_policy("pibt_sample")  # a planner has no action distribution
+
+
+def test_the_env_blackout_cost_is_the_policys_unless_the_run_sets_one():
+    base = EnvConfig(network=True, blackout_cost=2)
+    on = Settings(max_steps=12, time_limit_s=1.0, seed=0, network=True)
+    assert instance_env(base, [A], on).cfg.blackout_cost == 2  # the card's
+    assert instance_env(base, [A], dataclasses.replace(on, blackout_cost=0)).cfg.blackout_cost == 0
+    assert instance_env(EnvConfig(), [A], dataclasses.replace(on, blackout_cost=3)).cfg.blackout_cost == 3
+    assert instance_env(base, [A], SETTINGS).cfg.blackout_cost == 0  # network off: no map to read
+    spec = PolicySpec("stand_in", "checkpoint", "stand-in.pt")
+    jobs = [make_jobs(EvalConfig(blackout_cost=value, progress=False), [A],
+                      [spec, resolve_policy("pibt")]) for value in (None, 1)]
+    assert job_digest(jobs[0][0]) != job_digest(jobs[1][0])
+    assert job_digest(jobs[0][1]) == job_digest(jobs[1][1])  # planners ignore it
+    with pytest.raises(ValueError, match="blackout_cost must be an int >= 0"):
+        EvalConfig(blackout_cost=-1)

@@ -64,6 +64,9 @@ class ImitationConfig:
         env: observation settings when ``init_from`` is None (map and N come from sources).
         network: D-Net on or off in every source's env (the SINR channel the policy sees, the
             SINR map a network-aware expert plans with); None keeps the starting policy's.
+        blackout_cost: the env's ``blackout_cost`` in every source (the observation's waypoints
+            follow the coverage-weighted cheapest path; needs the network on); None keeps the
+            starting policy's. Give the expert the same distances (``pibt_swap_net``).
         sources: the instance families (``SourceConfig``).
         planner: the expert (a planner registry name).
         time_limit_s: the expert's anytime budget per instance.
@@ -91,6 +94,7 @@ class ImitationConfig:
     model: QNetConfig = field(default_factory=QNetConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
     network: bool | None = None
+    blackout_cost: int | None = None
     sources: list[SourceConfig] = field(default_factory=list)
     planner: str = "lacam"
     time_limit_s: float = 0.2
@@ -120,6 +124,8 @@ class ImitationConfig:
                              f"got {self.aggregation}")
         if self.network is not None:
             require_bool("imitation.network", self.network)
+        if self.blackout_cost is not None:
+            require_int("imitation.blackout_cost", self.blackout_cost, 0)
         from panama.mapf.registry import available_planners
 
         if self.planner not in available_planners():
@@ -138,9 +144,9 @@ def _network(cfg: ImitationConfig) -> tuple[torch.nn.Module, QNetConfig, EnvConf
 def _base_env(cfg: ImitationConfig) -> tuple[torch.nn.Module, QNetConfig, EnvConfig]:
     """The network, its config and the observation settings every source's env starts from."""
     qnet, model_cfg, base = _network(cfg)
-    if cfg.network is not None:
-        base = dataclasses.replace(base, network=cfg.network)
-    return qnet, model_cfg, base
+    changes = {name: getattr(cfg, name) for name in ("network", "blackout_cost")
+               if getattr(cfg, name) is not None}
+    return qnet, model_cfg, dataclasses.replace(base, **changes)  # EnvConfig checks the pair
 
 
 def policy_checkpoint(qnet: torch.nn.Module, model_cfg: QNetConfig, env_cfg: EnvConfig,
