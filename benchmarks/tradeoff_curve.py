@@ -7,13 +7,16 @@
 One evaluation of ``panama_cs`` per ``shield_sinr_weight`` (``panama_cs@w<weight>``) and per
 ``shield_blackout_cost`` (``panama_cs@c<cost>``), the other knob at 0, and one with both at 0
 (``panama_cs@w0``): the policy sees its usual network-off observation; only the shield's
-ranking reads D-Net's SINR map. One of the network-aware planners (``lacam_net``, ``pibt_net``,
-``pibt_swap_net``, network on) and one of the plain ones (``lacam``, ``pibt_swap``). Blackout agent-steps are measured with the same D-Net on every
-solution. Per N the table compares each policy with ``panama_cs`` at weight 0 and with
-``lacam_net`` on the instances both solved (ratios of the sums, as
-:func:`panama.evaluation.tradeoff.paired_tradeoff` defines them); the plot draws mean blackout
-agent-steps against mean makespan over the instances every policy solved, one curve for the
-weights. Writes ``tradeoff.csv``, ``tradeoff.md`` and ``tradeoff.png`` under ``--out``.
+ranking reads D-Net's SINR map. ``--net-policies`` (e.g. ``panama_net_cs``) run with the
+network on, once per ``--env-costs`` value of the env's blackout cost (``<entry>@e<cost>``).
+Then the network-aware planners (``lacam_net``, ``pibt_net``, ``pibt_swap_net``, network on)
+and the plain ones (``lacam``, ``pibt_swap``). Blackout agent-steps are measured with the same
+D-Net on every solution. Per N the table compares each policy with ``panama_cs`` at weight 0
+and with ``lacam_net`` on the instances both solved (ratios of the sums, as
+:func:`panama.evaluation.tradeoff.paired_tradeoff` defines them), beside the blackout lower
+bound; the plot draws mean blackout agent-steps against mean makespan over the instances every
+policy solved, one curve per knob. Writes ``tradeoff.csv``, ``tradeoff.md`` and
+``tradeoff.png`` under ``--out``.
 """
 
 from __future__ import annotations
@@ -80,6 +83,11 @@ def run_all(args: argparse.Namespace) -> tuple[list[ResultRow], Bounds]:
                          shield_blackout_cost=cost, **common)
         run = run_evaluation(cfg, Path(args.out, name.split("@")[1]))
         rows += [dataclasses.replace(r, policy=name) for r in run.rows]
+    for policy in args.net_policies:  # network on: its SINR channel, its env's blackout cost
+        for cost in args.env_costs:
+            cfg = EvalConfig(policies=[policy], network=True, blackout_cost=cost, **common)
+            run = run_evaluation(cfg, Path(args.out, f"{policy.replace('/', '_')}-e{cost}"))
+            rows += [dataclasses.replace(r, policy=f"{r.policy}@e{cost}") for r in run.rows]
     for network, planners in ((True, ["lacam_net", "pibt_net", "pibt_swap_net"]),
                               (False, ["lacam", "pibt_swap"])):
         cfg = EvalConfig(policies=planners, network=network, **common)
@@ -146,8 +154,18 @@ def plot(rows: Sequence[ResultRow], bounds: Bounds, map_name: str, agents: Seque
                 for p in names:
                     ax.annotate(p.split("@")[1], point[p], textcoords="offset points",
                                 xytext=(4, 4), fontsize=8)
+        curves: dict[str, list[str]] = {}  # a --net-policies entry: one curve over --env-costs
+        for p in point:
+            if "@e" in p:
+                curves.setdefault(p.split("@e")[0], []).append(p)
+        for entry, names in curves.items():
+            ax.plot(*zip(*(point[p] for p in names), strict=True), "^-",
+                    label=f"{entry}, env blackout cost")
+            for p in names:
+                ax.annotate("e" + p.split("@e")[1], point[p], textcoords="offset points",
+                            xytext=(4, -10), fontsize=8)
         for p, (x, y) in point.items():
-            if not p.startswith(SHIELDED + "@"):  # the planners: one point each
+            if "@" not in p:  # the planners: one point each
                 ax.plot(x, y, "s", label=p)
         lb = [bounds[k][2] for k in keys if k in bounds]
         if lb and len(lb) == len(keys):
@@ -170,6 +188,10 @@ def main() -> None:
                     help="shield SINR weights (besides 0)")
     ap.add_argument("--costs", type=int, nargs="+", default=[1, 2, 4],
                     help="shield blackout costs (besides 0)")
+    ap.add_argument("--net-policies", nargs="*", default=[],
+                    help="entries evaluated with the network on (e.g. panama_net_cs), once per "
+                         "--env-costs value of the env's blackout cost")
+    ap.add_argument("--env-costs", type=int, nargs="+", default=[0, 2])
     ap.add_argument("--scenario-limit", type=int, default=25)
     ap.add_argument("--generated", type=int, default=0,
                     help="K > 0: K instances with random starts and goals on the map instead "

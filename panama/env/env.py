@@ -50,7 +50,7 @@ from panama.utils.validate import require_batch_size
 _STATE_OBSERVATIONS = (keys.SPATIAL, keys.VECTOR)
 # Changing these changes specs or the observer: build a new env instead.
 _FIXED_FIELDS = ("num_agents", "fov_radius", "waypoints", "comm_steps", "comm_range_factor",
-                 "cost_to_go", "network")
+                 "cost_to_go", "network", "blackout_cost")
 _POOL_FIELDS = ("map", "map_pool_size", "swap_fraction", "uniform_fraction", "scenario", "starts",
                 "goals", "wireless")
 # leaf names of the output TensorDict, by level
@@ -259,7 +259,8 @@ class PanamaEnv(EnvBase):
         ``max_steps`` and reward weights apply at once. A change of map/pool/instances takes
         effect at the next reset: the next step truncates every running episode. Fields that
         change specs (num_agents, fov_radius, waypoints, comm_steps, comm_range_factor,
-        cost_to_go, network) raise ValueError: build a new env. Returns the new config.
+        cost_to_go, network, blackout_cost) raise ValueError: build a new env. Returns the new
+        config.
         """
         if max_steps is not None:
             changes["max_steps"] = max_steps

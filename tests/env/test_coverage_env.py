@@ -72,3 +72,9 @@ def test_a_blackout_cost_needs_the_network():
         EnvConfig(blackout_cost=2)
     with pytest.raises(ValueError, match="blackout_cost must be an int >= 0"):
         EnvConfig(network=True, blackout_cost=-1)
+
+
+def test_the_cost_is_fixed_per_env():
+    env = _env(2)
+    with pytest.raises(ValueError, match="blackout_cost changes the specs"):
+        env.set_stage(blackout_cost=1)
