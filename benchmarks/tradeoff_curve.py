@@ -3,6 +3,7 @@
     python benchmarks/tradeoff_curve.py                           # warehouse, N = 8-64, 25 scenarios
     python benchmarks/tradeoff_curve.py --agents 8 16 --scenario-limit 5 --weights 1 --costs 2
     python benchmarks/tradeoff_curve.py --map room-32-32-4 --generated 25   # no .scen needed
+    python benchmarks/tradeoff_curve.py --map warehouse-5-8-4-6-2-m --generated 16 --family
 
 One evaluation of ``panama_cs`` per ``shield_sinr_weight`` (``panama_cs@w<weight>``) and per
 ``shield_blackout_cost`` (``panama_cs@c<cost>``), the other knob at 0, and one with both at 0
@@ -55,8 +56,11 @@ def instances_of(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
     """The EvalConfig fields naming the instances, and how the table names them."""
     if args.generated:
         map_file = Path(args.movingai, "maps", f"{args.map}.map")
-        if not map_file.is_file():
-            raise SystemExit(f"no {map_file}")
+        if args.family or not map_file.is_file():  # a generated family: a map per instance
+            return ({"instances": {"family": args.map, "count": args.generated,
+                                   "swap_fraction": 0.0}},
+                    f"{args.generated} generated instances (map and random starts and goals "
+                    "per seed)")
         return ({"instances": {"family": str(map_file), "count": args.generated,
                                "swap_fraction": 0.0}},
                 f"{args.generated} instances, random starts and goals on the MovingAI map")
@@ -196,6 +200,9 @@ def main() -> None:
     ap.add_argument("--generated", type=int, default=0,
                     help="K > 0: K instances with random starts and goals on the map instead "
                          "of its even scenarios")
+    ap.add_argument("--family", action="store_true",
+                    help="with --generated: the in-project generator of the map family (a new "
+                         "map per instance), not the MovingAI file of that name")
     ap.add_argument("--time-limit", type=float, default=2.0, help="planner seconds")
     ap.add_argument("--max-steps", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=2)

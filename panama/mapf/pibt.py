@@ -33,8 +33,8 @@ from panama.planning.coverage import coverage_fields
 from panama.utils.warmup import swap_instance, warm_up
 
 NET_TIE_WEIGHT = 0.9  # share of the [0, 1) tie-break taken by (1 - sinr) in network-aware runs
-# pibt_swap_net's extra cost of a step in blackout (docs/deployment.md: the trade-off measured on
-# the MovingAI warehouse)
+# pibt_swap_net's extra cost of a step in blackout: the knee of the blackout / makespan curve on
+# generated warehouse instances (docs/experiments/2026-12-22-coverage-cost.md)
 BLACKOUT_COST = 2
 
 
