@@ -6,31 +6,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from env_helpers import ascii_env, positions
+from env_helpers import FakeNetwork, ascii_env, positions
 
 from panama import keys
 from panama.env import EnvConfig
-from panama.wireless.interface import LinkReport
 
 RING = "\n.....\n.###.\n.....\n"  # top left to top right: 4 steps along the top, 8 around
 AROUND = [(1, 0), (2, 0), (2, 1), (2, 2), (2, 3), (2, 4), (1, 4), (0, 4)]
 
 
-class DarkTopRow:
-    """Normalized SINR 1 everywhere but the top row's three middle cells (0: blackout);
-    SINR dB = 40 x - 10 as D-Net's fixed normalization has it."""
+class DarkTopRow(FakeNetwork):
+    """Normalized SINR 1 everywhere but the top row's three middle cells (0: blackout), with
+    FakeNetwork's SINR dB = 40 x - 10 (D-Net's fixed normalization)."""
 
     def __init__(self, grid, seed: int = 0) -> None:
         self._map = np.where(grid.blocked, 0.0, 1.0).astype(np.float32)
         self._map[0, 1:4] = 0.0
-
-    def exposed_map(self) -> np.ndarray:
-        return self._map
-
-    def measure(self, pos):
-        x = torch.as_tensor(self._map)[pos[..., 0], pos[..., 1]]
-        sinr = 40.0 * x - 10.0
-        return LinkReport(sinr.float(), (1e6 * x).float(), sinr < -8.47)
 
 
 def _env(cost: int, steps: int = 10):
