@@ -52,10 +52,7 @@ class Problem:
     tb_base: np.ndarray  # (V,) float64 deterministic part of the tie-break, in [0, 1)
     tb_scale: float  # weight of the random part of the tie-break
     reachable: bool  # every goal reachable from its start
-    scale: int = 0  # an upper bound of ``dist`` (priorities' tie-break is dist / (scale + 2))
-
-    def __post_init__(self) -> None:
-        self.scale = max(int(self.scale), int(self.nbr.shape[0]))
+    scale: int  # the unreachable value, above every dist (priorities' tie-break: dist / (scale + 2))
 
     @property
     def num_agents(self) -> int:

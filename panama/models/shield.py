@@ -68,6 +68,7 @@ import torch
 
 from panama import keys as K
 from panama.env.conflicts import bumped_targets
+from panama.env.fields import FIELD_STORE, StepCosts
 from panama.mapf.cs_pibt import (
     DISTANCE_PRIOR,
     STALL_STEPS,
@@ -79,7 +80,7 @@ from panama.mapf.cs_pibt import (
 )
 from panama.maps.grid import ACTION_DELTAS
 from panama.models.policy import ACTION_VALUE
-from panama.planning.coverage import coverage_fields
+from panama.utils.validate import require_int
 from panama.wireless.link import blackout_from_normalized
 
 
@@ -115,9 +116,7 @@ class CSPIBTShield:
                             ("sinr_weight", sinr_weight)):
             if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
                 raise ValueError(f"{name} must be a number >= 0, got {value!r}")
-        if isinstance(blackout_cost, bool) or not isinstance(blackout_cost, int | np.integer) \
-                or blackout_cost < 0:
-            raise ValueError(f"blackout_cost must be an int >= 0, got {blackout_cost!r}")
+        require_int("blackout_cost", blackout_cost, 0)
         self.policy = policy
         self.env = env
         self.stall_steps = int(stall_steps)
@@ -130,8 +129,9 @@ class CSPIBTShield:
         table = self._sinr_table(env, sinr) if needs_map else None
         self._sinr = table if self.sinr_weight else None
         self._black = None if not self.blackout_cost or table is None \
-            else torch.as_tensor(blackout_from_normalized(table.numpy()))  # (P, H*W) bool
-        self._costs: torch.Tensor | None = None  # (B, N, H*W) int32 coverage cost-to-go
+            else blackout_from_normalized(table.numpy())  # (P or 1, H*W) bool
+        self._step_costs: dict[int, StepCosts] = {}  # pool map -> its step costs
+        self._costs: torch.Tensor | None = None  # (B, N, H*W, 1) coverage cost-to-go
         self._rng = torch.Generator().manual_seed(int(seed))
         self._priority: np.ndarray | None = None  # (B, N) float64
         self._best: torch.Tensor | None = None  # (B, N) closest approach this episode
@@ -166,25 +166,27 @@ class CSPIBTShield:
         return self._priority
 
     def _cost_tables(self, state: Any) -> torch.Tensor:
-        """(B, N, H*W) int32 coverage-weighted cost-to-go of every agent's goal, built for the
-        rows at the first step of their episode (and for every row on the first call)."""
+        """(B, N, H*W) coverage-weighted cost-to-go of every agent's goal, from the env's
+        process-wide table store (cached per map, goal and cost map), refreshed for the rows at
+        the first step of their episode (and for every row on the first call)."""
         b, n = state.cell.shape
         h, w = self.env.height, self.env.width
-        shape = (b, n, h * w)
-        fresh = self._costs is None or tuple(self._costs.shape) != shape
+        fresh = self._costs is None or tuple(self._costs.shape[:3]) != (b, n, h * w)
         if fresh:
-            self._costs = torch.empty(shape, dtype=torch.int32)
+            self._costs = torch.empty((b, n, h * w, 1), dtype=torch.int32,
+                                      device=state.paths.device)
         assert self._costs is not None and self._black is not None
         rows = range(b) if fresh else torch.nonzero(state.t.cpu() == 0).flatten().tolist()
-        free, goal = state.free.cpu(), state.goal.cpu()
+        pool, goal = self.env.pool, state.goal.cpu().numpy()
         for k in rows:
-            black = self._black[0] if len(self._black) == 1 else self._black[int(state.map_id[k])]
-            cells = goal[k].numpy()
-            goals = np.stack([cells // w, cells % w], -1)
-            fields = coverage_fields(free[k].numpy().reshape(h, w), goals,
-                                     black.numpy().reshape(h, w), self.blackout_cost)
-            self._costs[k] = torch.from_numpy(fields.reshape(n, h * w))
-        return self._costs
+            m = int(state.map_id[k])
+            if m not in self._step_costs:
+                black = self._black[0] if len(self._black) == 1 else self._black[m]
+                self._step_costs[m] = StepCosts.of(pool[m].free, black.reshape(h, w),
+                                                   self.blackout_cost)
+            goals = np.stack([goal[k] // w, goal[k] % w], -1)
+            FIELD_STORE.lookup(pool[m], goals, 0, out=self._costs[k], costs=self._step_costs[m])
+        return self._costs[..., 0]
 
     def _stalled(self, state: Any, d: torch.Tensor) -> torch.Tensor:
         """(B, N) bool: agents off their goal with no new closest approach (by ``d``, their
@@ -204,7 +206,7 @@ class CSPIBTShield:
         along corridors), not copied: converting them cost more than the joint move itself;
         the coverage-weighted ones with a blackout cost."""
         if self._costs is not None and self.blackout_cost:
-            return self._costs.numpy()
+            return self._costs[..., 0].cpu().numpy()
         return state.paths[..., 0].cpu().numpy()
 
     def __call__(self, td: Any) -> Any:
@@ -218,7 +220,7 @@ class CSPIBTShield:
         key = q
         here = state.d.float()  # (B, N) what the ranking reads as the distance now
         if self.blackout_cost:
-            costs = self._cost_tables(state).to(targets.device)
+            costs = self._cost_tables(state)
             dist = torch.gather(costs, -1, targets).float()  # (B, N, 5) cost-to-go per action
             here = torch.gather(costs, -1, state.cell[..., None]).squeeze(-1).float()
         elif self.distance_prior or self.tie_noise or self.stall_steps:

@@ -20,6 +20,7 @@ import numba
 import numpy as np
 
 from panama.planning.bfs import _DC, _DR, UNREACHABLE
+from panama.utils.validate import require_int
 
 
 @numba.njit(cache=True)
@@ -94,10 +95,8 @@ def step_costs(free: np.ndarray, blackout: np.ndarray, blackout_cost: int) -> np
     free, blackout = np.asarray(free, dtype=bool), np.asarray(blackout, dtype=bool)
     if blackout.shape != free.shape:
         raise ValueError(f"blackout map has shape {blackout.shape}, the map {free.shape}")
-    if isinstance(blackout_cost, bool) or not isinstance(blackout_cost, int | np.integer) \
-            or blackout_cost < 0:
-        raise ValueError(f"blackout_cost must be an int >= 0, got {blackout_cost!r}")
-    return np.where(blackout & free, 1 + int(blackout_cost), 1).astype(np.int32)
+    require_int("blackout_cost", blackout_cost, 0)
+    return np.where(blackout & free, 1 + blackout_cost, 1).astype(np.int32)
 
 
 def cost_fields(free: np.ndarray, cost: np.ndarray, goals: np.ndarray) -> np.ndarray:

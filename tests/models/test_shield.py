@@ -355,3 +355,21 @@ def test_blackout_cost_detours_around_blackout_where_it_is_cheaper():
         CSPIBTShield(StayFirst(), env, sinr=sinr, blackout_cost=1.5)
     with pytest.raises(ValueError, match="network on"):
         CSPIBTShield(StayFirst(), env, blackout_cost=1)
+
+
+def test_a_cheapest_step_out_of_blackout_weighs_the_prior_not_the_cells_cost():
+    # The agent stands in blackout at (0, 1) with cost 2: holding it costs 3, so its cheapest
+    # step changes the cost-to-go by -3. Divided by that cost the key gains prior x 1 = 0.5,
+    # less than a confident network's lead for waiting (softmax [2, 0, 0, 0, 0]: 0.649 against
+    # 0.088); undivided it would gain 1.5 and override the network.
+    sinr = np.ones((3, 5), dtype=np.float32)
+    sinr[0, 1:4] = 0.0
+    env = ascii_env(RING, [[0, 1]], [[0, 4]])
+    shield = CSPIBTShield(Prefers([2.0, 0.0, 0.0, 0.0, 0.0]), env, stall_steps=0,
+                          distance_prior=0.5, tie_noise=0.0, sinr=sinr, blackout_cost=2)
+    td = env.set_state([[0, 1]], [[0, 4]])
+    assert int(shield(td).get(keys.ACTION).reshape(-1)[0]) == 0  # waits, as with plain distances
+    plain = CSPIBTShield(Prefers([2.0, 0.0, 0.0, 0.0, 0.0]), env, stall_steps=0,
+                         distance_prior=1.0, tie_noise=0.0, sinr=sinr, blackout_cost=2)
+    td = env.set_state([[0, 1]], [[0, 4]])
+    assert int(plain(td).get(keys.ACTION).reshape(-1)[0]) != 0  # prior 1: 0.088 + 1 > 0.649

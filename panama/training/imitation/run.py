@@ -134,16 +134,13 @@ class ImitationConfig:
 
 
 def _network(cfg: ImitationConfig) -> tuple[torch.nn.Module, QNetConfig, EnvConfig]:
+    """The network, its config and the observation settings every source's env starts from
+    (the starting policy's, with the run's ``network`` / ``blackout_cost`` where given)."""
     if cfg.init_from is None:
-        return build_qnet(cfg.model, observation_shape(cfg.env)), cfg.model, cfg.env
-    qnet, env_cfg = load_qnet(cfg.init_from)
-    model_cfg = QNetConfig(**load_checkpoint(cfg.init_from)["model_config"])
-    return qnet, model_cfg, env_cfg
-
-
-def _base_env(cfg: ImitationConfig) -> tuple[torch.nn.Module, QNetConfig, EnvConfig]:
-    """The network, its config and the observation settings every source's env starts from."""
-    qnet, model_cfg, base = _network(cfg)
+        qnet, model_cfg, base = build_qnet(cfg.model, observation_shape(cfg.env)), cfg.model, cfg.env
+    else:
+        qnet, base = load_qnet(cfg.init_from)
+        model_cfg = QNetConfig(**load_checkpoint(cfg.init_from)["model_config"])
     changes = {name: getattr(cfg, name) for name in ("network", "blackout_cost")
                if getattr(cfg, name) is not None}
     return qnet, model_cfg, dataclasses.replace(base, **changes)  # EnvConfig checks the pair
@@ -218,7 +215,7 @@ def run_imitation(cfg: ImitationConfig, run_dir: Path, bars: RunProgress | None 
     if not (run_dir / "git_revision.txt").exists():
         (run_dir / "git_revision.txt").write_text(git_revision() + "\n")
     torch.manual_seed(cfg.seed)
-    qnet, model_cfg, base = _base_env(cfg)
+    qnet, model_cfg, base = _network(cfg)
     optimizer = make_optimizer(qnet, cfg.fit)
     rounds_file = run_dir / ROUNDS
     records = [json.loads(x) for x in rounds_file.read_text().splitlines()] \
