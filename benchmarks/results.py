@@ -33,7 +33,7 @@ import numpy as np
 
 from panama import pretrained
 from panama.evaluation.config import EvalConfig
-from panama.evaluation.reports import summarize, summary_markdown, write_csv
+from panama.evaluation.reports import kept_block, summarize, summary_markdown, write_csv
 from panama.evaluation.runner import build_instances, run_evaluation
 from panama.evaluation.tradeoff import instance_bounds, paired_tradeoff
 from panama.viz.plots import plot_results
@@ -194,7 +194,9 @@ def main() -> None:
     if gifs:
         lines += ["## One warehouse episode per policy", ""]
         lines += [f"![{g.stem}]({g.as_posix()})" for g in gifs] + [""]
-    args.out.write_text("\n".join(lines))
+    # The network trade-off section belongs to benchmarks/tradeoff_page.py: kept as it was.
+    kept = kept_block(args.out.read_text(), "tradeoff") if args.out.is_file() else ""
+    args.out.write_text("\n".join(lines) + (f"\n{kept}\n" if kept else ""))
     print(f"wrote {args.out} ({len(rows)} rows, {minutes:.1f} min)")
 
 

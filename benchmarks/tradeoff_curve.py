@@ -49,6 +49,11 @@ def costed_name(cost: int) -> str:
     return f"{SHIELDED}@c{cost}"
 
 
+def net_tag(env_cost: int, shield_cost: int) -> str:
+    """``e<env cost>`` and, when the shield weighs blackout too, ``s<shield cost>``."""
+    return f"e{env_cost}" + (f"s{shield_cost}" if shield_cost else "")
+
+
 Bounds = dict[str, tuple[str, int, float]]  # instance key -> (map, N, blackout lower bound)
 
 
@@ -89,9 +94,12 @@ def run_all(args: argparse.Namespace) -> tuple[list[ResultRow], Bounds]:
         rows += [dataclasses.replace(r, policy=name) for r in run.rows]
     for policy in args.net_policies:  # network on: its SINR channel, its env's blackout cost
         for cost in args.env_costs:
-            cfg = EvalConfig(policies=[policy], network=True, blackout_cost=cost, **common)
-            run = run_evaluation(cfg, Path(args.out, f"{policy.replace('/', '_')}-e{cost}"))
-            rows += [dataclasses.replace(r, policy=f"{r.policy}@e{cost}") for r in run.rows]
+            for shield in args.net_shield_costs:
+                tag = net_tag(cost, shield)
+                cfg = EvalConfig(policies=[policy], network=True, blackout_cost=cost,
+                                 shield_blackout_cost=shield, **common)
+                run = run_evaluation(cfg, Path(args.out, f"{policy.replace('/', '_')}-{tag}"))
+                rows += [dataclasses.replace(r, policy=f"{r.policy}@{tag}") for r in run.rows]
     for network, planners in ((True, ["lacam_net", "pibt_net", "pibt_swap_net"]),
                               (False, ["lacam", "pibt_swap"])):
         cfg = EvalConfig(policies=planners, network=network, **common)
@@ -196,6 +204,9 @@ def main() -> None:
                     help="entries evaluated with the network on (e.g. panama_net_cs), once per "
                          "--env-costs value of the env's blackout cost")
     ap.add_argument("--env-costs", type=int, nargs="+", default=[0, 2])
+    ap.add_argument("--net-shield-costs", type=int, nargs="+", default=[0],
+                    help="the shield's blackout cost for --net-policies (each with every "
+                         "--env-costs value; tag e<env>s<shield>)")
     ap.add_argument("--scenario-limit", type=int, default=25)
     ap.add_argument("--generated", type=int, default=0,
                     help="K > 0: K instances with random starts and goals on the map instead "

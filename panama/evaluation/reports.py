@@ -168,6 +168,26 @@ def summary_markdown(
     return "\n".join(lines) + "\n"
 
 
+def splice_block(text: str, name: str, block: str) -> str:
+    """``text`` with the part between ``<!-- name:begin -->`` and ``<!-- name:end -->``
+    replaced by ``block`` (appended, with its markers, when the markers are absent), so two
+    scripts can each regenerate their own part of one page."""
+    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    new = f"{begin}\n{block.strip()}\n{end}"
+    if begin in text and end in text.split(begin, 1)[1]:
+        head, rest = text.split(begin, 1)
+        return head + new + rest.split(end, 1)[1]
+    return (text.rstrip() + "\n\n" if text.strip() else "") + new + "\n"
+
+
+def kept_block(text: str, name: str) -> str:
+    """The part of ``text`` between ``name``'s markers, markers included ("" when absent)."""
+    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    if begin not in text or end not in text.split(begin, 1)[1]:
+        return ""
+    return begin + text.split(begin, 1)[1].split(end, 1)[0] + end
+
+
 def write_outputs(run: EvalRun, cfg: EvalConfig, out_dir: Path, *, verdict: str,
                   notes: Sequence[str] = ()) -> dict[str, Path]:
     """CSV, summary, paths, plots and animations under ``out_dir``; returns {name: path}."""
@@ -188,9 +208,11 @@ def write_outputs(run: EvalRun, cfg: EvalConfig, out_dir: Path, *, verdict: str,
 
 __all__ = [
     "SummaryRow",
+    "kept_block",
     "read_csv",
     "row_from_record",
     "row_record",
+    "splice_block",
     "summarize",
     "summary_markdown",
     "write_csv",
