@@ -17,13 +17,14 @@ and with ``lacam_net`` on the instances both solved (ratios of the sums, as
 :func:`panama.evaluation.tradeoff.paired_tradeoff` defines them), beside the blackout lower
 bound; the plot draws mean blackout agent-steps against mean makespan over the instances every
 policy solved, one curve per knob. Writes ``tradeoff.csv``, ``tradeoff.md`` and
-``tradeoff.png`` under ``--out``.
+``tradeoff.png`` under ``--out``; the run dirs under it keep their journals, so a second call
+with the same settings reads the results back (docs/results.md's trade-off section is
+``benchmarks/tradeoff_page.py``).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import subprocess
 import time
 from collections.abc import Sequence
@@ -32,8 +33,9 @@ from typing import Any
 
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.reports import write_csv
-from panama.evaluation.runner import build_instances, run_evaluation
+from panama.evaluation.runner import build_instances
 from panama.evaluation.tradeoff import instance_bounds, paired_tradeoff
+from panama.evaluation.tradeoff_sweep import Entry, run_entries
 from panama.evaluation.types import ResultRow
 
 REPO = Path(__file__).resolve().parents[1]
@@ -78,32 +80,26 @@ def instances_of(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
             f"even-1..{len(scen)}")
 
 
+def entries_of(args: argparse.Namespace) -> list[Entry]:
+    """The knobs on ``panama_cs``, the ``--net-policies`` at their costs, then the planners."""
+    entries = [Entry(weighted_name(0.0), SHIELDED, False)]
+    entries += [Entry(weighted_name(w), SHIELDED, False, shield_sinr_weight=w)
+                for w in args.weights if w > 0]
+    entries += [Entry(costed_name(c), SHIELDED, False, shield_blackout_cost=c)
+                for c in args.costs if c > 0]
+    entries += [Entry(f"{policy}@{net_tag(cost, shield)}", policy, True, shield, cost)
+                for policy in args.net_policies for cost in args.env_costs
+                for shield in args.net_shield_costs]
+    entries += [Entry(p, p, True) for p in ("lacam_net", "pibt_net", "pibt_swap_net")]
+    return entries + [Entry(p, p, False) for p in ("lacam", "pibt_swap")]
+
+
 def run_all(args: argparse.Namespace) -> tuple[list[ResultRow], Bounds]:
     which, _ = instances_of(args)
     common = dict(**which, agents=list(args.agents), max_steps=args.max_steps, link_metrics=True,
                   time_limit_s=args.time_limit, workers=args.workers, plots=False,
                   animations=0, save_paths=False, progress=True)
-    rows: list[ResultRow] = []
-    knobs = [(weighted_name(0.0), 0.0, 0)]
-    knobs += [(weighted_name(w), w, 0) for w in args.weights if w > 0]
-    knobs += [(costed_name(c), 0.0, c) for c in args.costs if c > 0]
-    for name, weight, cost in knobs:
-        cfg = EvalConfig(policies=[SHIELDED], network=False, shield_sinr_weight=weight,
-                         shield_blackout_cost=cost, **common)
-        run = run_evaluation(cfg, Path(args.out, name.split("@")[1]))
-        rows += [dataclasses.replace(r, policy=name) for r in run.rows]
-    for policy in args.net_policies:  # network on: its SINR channel, its env's blackout cost
-        for cost in args.env_costs:
-            for shield in args.net_shield_costs:
-                tag = net_tag(cost, shield)
-                cfg = EvalConfig(policies=[policy], network=True, blackout_cost=cost,
-                                 shield_blackout_cost=shield, **common)
-                run = run_evaluation(cfg, Path(args.out, f"{policy.replace('/', '_')}-{tag}"))
-                rows += [dataclasses.replace(r, policy=f"{r.policy}@{tag}") for r in run.rows]
-    for network, planners in ((True, ["lacam_net", "pibt_net", "pibt_swap_net"]),
-                              (False, ["lacam", "pibt_swap"])):
-        cfg = EvalConfig(policies=planners, network=network, **common)
-        rows += run_evaluation(cfg, Path(args.out, "net" if network else "plain")).rows
+    rows = run_entries(entries_of(args), common, Path(args.out))
     bounds = instance_bounds(build_instances(EvalConfig(policies=["pibt"], **common)))
     return rows, bounds
 

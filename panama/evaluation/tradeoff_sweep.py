@@ -41,6 +41,7 @@ class Entry:
         shield_blackout_cost: ``EvalConfig.shield_blackout_cost`` (shielded entries).
         blackout_cost: ``EvalConfig.blackout_cost``, the env's (learned, network on); None is
             the policy's own.
+        shield_sinr_weight: ``EvalConfig.shield_sinr_weight`` (shielded entries).
     """
 
     name: str
@@ -48,6 +49,7 @@ class Entry:
     network: bool
     shield_blackout_cost: int = 0
     blackout_cost: int | None = None
+    shield_sinr_weight: float = 0.0
 
     @property
     def curve(self) -> str:
@@ -74,6 +76,7 @@ def run_entries(entries: Sequence[Entry], common: Mapping[str, Any], out: Path) 
         resume = str(run_dir) if (run_dir / "partial").is_dir() else None
         cfg = EvalConfig(policies=[entry.policy], network=entry.network,
                          shield_blackout_cost=entry.shield_blackout_cost,
+                         shield_sinr_weight=entry.shield_sinr_weight,
                          blackout_cost=entry.blackout_cost if entry.network else None,
                          resume=resume, **dict(common))
         run = run_evaluation(cfg, run_dir)

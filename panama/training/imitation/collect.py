@@ -49,6 +49,11 @@ def label_key(source: SourceConfig, env_cfg: EnvConfig, planner: str, time_limit
     spec = {"source": dataclasses.asdict(source), "env": dataclasses.asdict(env_cfg),
             "planner": planner, "time_limit_s": time_limit_s, "seed": seed,
             "episodes": episodes, "start": start, "shield": shield if start != "reset" else None}
+    from panama.training.imitation.policy_expert import expert_weights
+
+    expert = expert_weights(planner)
+    if expert:  # a policy expert: its weights decide the labels too (planners: keys unchanged)
+        spec["expert"] = expert
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 

@@ -41,6 +41,7 @@ from panama.training.curriculum import greedy_evaluation, shielded_evaluation
 from panama.training.imitation.collect import collect_labels
 from panama.training.imitation.dataset import LabelledStates
 from panama.training.imitation.fit import FitConfig, agreement, fit, make_optimizer
+from panama.training.imitation.policy_expert import register_experts
 from panama.training.imitation.sources import SourceConfig
 from panama.training.progress import RunProgress
 from panama.training.run_logger import git_revision
@@ -68,7 +69,8 @@ class ImitationConfig:
             follow the coverage-weighted cheapest path; needs the network on); None keeps the
             starting policy's. Give the expert the same distances (``pibt_swap_net``).
         sources: the instance families (``SourceConfig``).
-        planner: the expert (a planner registry name).
+        planner: the expert (a planner registry name, or a shielded shipped policy of
+            ``policy_expert.EXPERTS``, e.g. ``panama_cs_c2``).
         time_limit_s: the expert's anytime budget per instance.
         rounds: 1 = labels from resets only; each further round aggregates.
         updates: learning steps per round.
@@ -128,6 +130,7 @@ class ImitationConfig:
             require_int("imitation.blackout_cost", self.blackout_cost, 0)
         from panama.mapf.registry import available_planners
 
+        register_experts()  # the shielded-policy experts (policy_expert.EXPERTS)
         if self.planner not in available_planners():
             raise ValueError(f"imitation.planner: unknown planner {self.planner!r}; known: "
                              f"{sorted(available_planners())}")
