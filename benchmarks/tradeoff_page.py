@@ -29,7 +29,7 @@ from panama.evaluation.config import EvalConfig
 from panama.evaluation.reports import splice_block, write_csv
 from panama.evaluation.runner import build_instances
 from panama.evaluation.tradeoff import instance_bounds, paired_tradeoff
-from panama.evaluation.tradeoff_sweep import Entry, Point, points, run_entries, tagged
+from panama.evaluation.tradeoff_sweep import Entry, Point, points, run_entries, run_entry, tagged
 from panama.evaluation.types import ResultRow
 from panama.viz.tradeoff import plot_tradeoff
 
@@ -47,7 +47,11 @@ ENTRIES: tuple[Entry, ...] = (
     tagged("lacam", False), tagged("pibt_swap", False),
     tagged("lacam_net", True), tagged("pibt_net", True), tagged("pibt_swap_net", True),
 )
-HEADLINE = (NET, f"{NET}@e0s2", f"{NET}@e1", "panama_cs@c2", "pibt_swap_net")  # compared with BASE and PLANNER per N
+HEADLINE = (NET, f"{NET}@e0s2", f"{NET}@e1", "panama_cs@c2", "pibt_swap_net")
+# One warehouse episode per policy of the issue's figure (even-1, 16 agents), over the SINR map.
+GIF_ENTRIES = ("panama", "panama_cs", "panama_cs@c2", "panama_net", NET, "lacam", "lacam_net",
+               "pibt_swap", "pibt_net", "pibt_swap_net")
+GIF_AGENTS, GIF_MAX_FRAMES = 16, 40  # about 0.2-0.4 MB per GIF  # compared with BASE and PLANNER per N
 
 
 @dataclass(frozen=True)
@@ -93,9 +97,22 @@ PANELS = (
 )
 
 
-def run_panel(panel: Panel, args: argparse.Namespace) -> tuple[list[ResultRow], dict]:
+def blackout_cells(grid: Any) -> tuple[int, int]:
+    """(cells below kappa, free cells) of D-Net's map for wireless seed 0."""
+    import numpy as np
+
+    from panama.evaluation.links import kappa_db, sinr_db_map
+
+    db = sinr_db_map(grid, 0)
+    dark = 0 if db is None else int((np.nan_to_num(db, nan=np.inf) < kappa_db()).sum())
+    return dark, int((~grid.blocked).sum())
+
+
+def run_panel(panel: Panel, args: argparse.Namespace) -> tuple[list[ResultRow], dict, str]:
+    """The panel's rows, blackout bounds per instance, and a line on its map's coverage."""
     rows: list[ResultRow] = []
     bounds: dict[str, float] = {}
+    coverage = ""
     for n, which in panel.slices(Path(args.shared), args.limit):
         common = dict(**which, max_steps=panel.max_steps, link_metrics=True,
                       time_limit_s=args.time_limit, workers=args.workers, plots=False,
@@ -104,7 +121,9 @@ def run_panel(panel: Panel, args: argparse.Namespace) -> tuple[list[ResultRow], 
         rows += run_entries(ENTRIES, common, out)
         insts = build_instances(EvalConfig(policies=["pibt"], **common))
         bounds.update({k: b for k, (_m, _n, b) in instance_bounds(insts).items()})
-    return rows, bounds
+        dark, free = blackout_cells(insts[0].grid())
+        coverage = f"D-Net leaves {dark} of its {free} free cells below kappa."
+    return rows, bounds, coverage
 
 
 def _cell(p: Point) -> str:
@@ -114,7 +133,7 @@ def _cell(p: Point) -> str:
 
 
 def panel_markdown(panel: Panel, rows: Sequence[ResultRow], bounds: dict[str, float],
-                   figure: str) -> tuple[list[str], dict]:
+                   figure: str, coverage: str) -> tuple[list[str], dict]:
     """The panel's tables; also the figure's data (N -> points, common size, bound)."""
     data: dict[int, tuple[list[Point], int, float]] = {}
     for n in panel.agents:
@@ -123,7 +142,7 @@ def panel_markdown(panel: Panel, rows: Sequence[ResultRow], bounds: dict[str, fl
         data[n] = (pts, len(keys), sum(lbs) / len(lbs) if lbs and len(lbs) == len(keys)
                    else math.nan)
     names = [e.name for e in ENTRIES]
-    lines = [f"### {panel.title}", "",
+    lines = [f"### {panel.title}", "", coverage + " "
              "Mean blackout agent-steps @ mean makespan, mean SINR along the paths, on the "
              "instances every drawn entry solved (an entry is drawn when it solved at least 80 % "
              "of them; otherwise its count is shown).", "",
@@ -138,18 +157,48 @@ def panel_markdown(panel: Panel, rows: Sequence[ResultRow], bounds: dict[str, fl
     lines.append("| lower bound | " + " | ".join(
         "–" if math.isnan(data[n][2]) else f"{data[n][2]:.1f}" for n in panel.agents) + " |")
     lines += ["", f"Paired by instance (blackouts / makespan, ratios of sums on the runs both "
-              f"solved, pairs): against `{BASE}` and against `{PLANNER}`.", "",
+              f"solved, pairs; – where the reference had no blackout step): against `{BASE}` "
+              f"and against `{PLANNER}`.", "",
               "| N | entry | vs " + BASE + " | vs " + PLANNER + " |", "|---|---|---|---|"]
     for n in panel.agents:
         for name in HEADLINE:
             cells = []
             for ref in (BASE, PLANNER):
                 t = paired_tradeoff(rows, ref, name, panel.map, n)
-                cells.append(f"{t.blackout_ratio:.2f} / {t.makespan_ratio:.3f} ({t.pairs})"
-                             if t.pairs else "no pairs")
+                b = "–" if math.isnan(t.blackout_ratio) else f"{t.blackout_ratio:.2f}"
+                cells.append(f"{b} / {t.makespan_ratio:.3f} ({t.pairs})" if t.pairs
+                             else "no pairs")
             lines.append(f"| {n} | {name} | {cells[0]} | {cells[1]} |")
     lines += ["", f"![{panel.name}]({figure})", ""]
     return lines, data
+
+
+def episode_gifs(args: argparse.Namespace, assets: Path) -> list[Path]:
+    """GIFs of one MovingAI warehouse episode per :data:`GIF_ENTRIES` entry (titled by entry)."""
+    from panama.evaluation.animate import animate_solution
+    from panama.evaluation.policies import resolve_policies
+
+    scen = sorted(Path(args.shared, "movingai", "scen").rglob(f"{PANELS[0].map}-even-1.scen"))
+    if not scen:
+        return []
+    common = dict(scenarios=[str(scen[0])], map=str(Path(args.shared, "movingai", "maps")),
+                  agents=[GIF_AGENTS], max_steps=PANELS[0].max_steps, link_metrics=True,
+                  time_limit_s=args.time_limit, workers=1, plots=False, animations=0,
+                  save_paths=True, progress=False)
+    by_name = {e.name: e for e in ENTRIES}
+    files = []
+    for name in GIF_ENTRIES:
+        entry = by_name[name]
+        run = run_entry(entry, common, Path(args.out, "gif"))
+        row, sol = run.rows[0], run.solutions[0]
+        kind = resolve_policies([entry.policy])[0].kind
+        verdict = "solved" if row.solved else "unsolved"
+        title = (f"{name} (network {'on' if entry.network else 'off'}) · {row.scenario} · "
+                 f"N={row.agents} · {verdict} · {row.blackout_steps:.0f} blackout steps")
+        out = animate_solution(sol, assets / "gifs" / f"{name.replace('@', '-')}.gif", kind=kind,
+                               max_frames=GIF_MAX_FRAMES, title=title)
+        files += [f for f in out.values() if f.suffix == ".gif"]
+    return files
 
 
 def main() -> None:
@@ -164,19 +213,26 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="/tmp/panama-tradeoff-page", help="run dirs (journals)")
     ap.add_argument("--page", type=Path, default=REPO / "docs" / "results.md")
+    ap.add_argument("--no-gifs", action="store_true", help="skip the per-policy episode GIFs")
     args = ap.parse_args()
     t0 = time.perf_counter()
     assets = args.page.with_suffix("") / "tradeoff"
     assets.mkdir(parents=True, exist_ok=True)
     body: list[str] = []
     for panel in (p for p in PANELS if p.name in args.panels):
-        rows, bounds = run_panel(panel, args)
+        rows, bounds, coverage = run_panel(panel, args)
         write_csv(rows, assets / f"{panel.name}.csv")
         figure = assets / f"{panel.name}.png"
         lines, data = panel_markdown(panel, rows, bounds,
-                                     figure.relative_to(args.page.parent).as_posix())
+                                     figure.relative_to(args.page.parent).as_posix(), coverage)
         plot_tradeoff(data, panel.title, figure)
         body += lines
+    gifs = [] if args.no_gifs else episode_gifs(args, assets)
+    if gifs:
+        body += [f"### One warehouse episode per policy ({PANELS[0].map} even-1, "
+                 f"{GIF_AGENTS} agents, over the SINR map; at most {GIF_MAX_FRAMES} frames)", ""]
+        body += [f"![{g.stem}]({g.relative_to(args.page.parent).as_posix()})" for g in gifs]
+        body.append("")
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
                          text=True, check=False).stdout.strip() or "unknown"
     command = "python benchmarks/tradeoff_page.py" + (

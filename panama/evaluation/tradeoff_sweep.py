@@ -21,7 +21,7 @@ from typing import Any
 
 from panama.evaluation.config import EvalConfig
 from panama.evaluation.runner import run_evaluation
-from panama.evaluation.types import ResultRow
+from panama.evaluation.types import EvalRun, ResultRow
 
 # An entry is drawn when it solved at least this share of the group's instances; the common set
 # is what all drawn entries solved (a raw greedy policy that solves a few would otherwise shrink
@@ -67,21 +67,25 @@ def _dir_name(entry: Entry) -> str:
     return entry.name.replace("/", "_").replace("@", "-")
 
 
+def run_entry(entry: Entry, common: Mapping[str, Any], out: Path) -> EvalRun:
+    """Evaluate one entry under ``out/<entry>``, reading back what its journal already holds;
+    its rows carry the entry's name as their policy."""
+    run_dir = out / _dir_name(entry)
+    resume = str(run_dir) if (run_dir / "partial").is_dir() else None
+    cfg = EvalConfig(policies=[entry.policy], network=entry.network,
+                     shield_blackout_cost=entry.shield_blackout_cost,
+                     shield_sinr_weight=entry.shield_sinr_weight,
+                     blackout_cost=entry.blackout_cost if entry.network else None,
+                     resume=resume, **dict(common))
+    run = run_evaluation(cfg, run_dir)
+    run.rows = [dataclasses.replace(r, policy=entry.name) for r in run.rows]
+    return run
+
+
 def run_entries(entries: Sequence[Entry], common: Mapping[str, Any], out: Path) -> list[ResultRow]:
-    """Evaluate every entry under ``out/<entry>`` (``common``: the EvalConfig fields they share,
-    instances included); rows carry the entry's name as their policy."""
-    rows: list[ResultRow] = []
-    for entry in entries:
-        run_dir = out / _dir_name(entry)
-        resume = str(run_dir) if (run_dir / "partial").is_dir() else None
-        cfg = EvalConfig(policies=[entry.policy], network=entry.network,
-                         shield_blackout_cost=entry.shield_blackout_cost,
-                         shield_sinr_weight=entry.shield_sinr_weight,
-                         blackout_cost=entry.blackout_cost if entry.network else None,
-                         resume=resume, **dict(common))
-        run = run_evaluation(cfg, run_dir)
-        rows += [dataclasses.replace(r, policy=entry.name) for r in run.rows]
-    return rows
+    """Every entry through :func:`run_entry` (``common``: the EvalConfig fields they share,
+    instances included)."""
+    return [row for entry in entries for row in run_entry(entry, common, out).rows]
 
 
 @dataclass(frozen=True)
@@ -127,4 +131,5 @@ def points(rows: Sequence[ResultRow], map_name: str,
     return out, keys
 
 
-__all__ = ["DRAWN_SHARE", "Entry", "Point", "common_keys", "points", "run_entries", "tagged"]
+__all__ = ["DRAWN_SHARE", "Entry", "Point", "common_keys", "points", "run_entries", "run_entry",
+           "tagged"]

@@ -1,6 +1,7 @@
 """The network trade-off figure of one panel: a column per N, blackout agent-steps (top) and mean
-SINR (bottom) against makespan, one curve per policy over its settings (in order of makespan) and one marker per
-planner, the blackout lower bound as a dashed line.
+SINR (bottom) against makespan: every setting of a learned policy is a labelled point and its
+curve joins the settings on its frontier (none of its other settings has both a shorter makespan
+and a better value); one marker per planner; the blackout lower bound as a dashed line.
 
 Points are :class:`panama.evaluation.tradeoff_sweep.Point` (means over the instances every drawn
 entry solved, so the curves compare the same instances).
@@ -16,6 +17,17 @@ from typing import Any
 from panama.evaluation.tradeoff_sweep import Point
 from panama.viz.heatmap import new_figure
 from panama.viz.plots import save_panels
+
+
+def _frontier(xs: Sequence[float], ys: Sequence[float], better: int) -> list[tuple[float, float]]:
+    """The points no other point beats on both makespan (lower) and ``y`` (higher when
+    ``better`` is 1, lower when -1), by makespan: what the settings reach, not their order."""
+    pts = sorted(zip(xs, ys, strict=True))
+    out: list[tuple[float, float]] = []
+    for x, y in pts:
+        if not out or better * y > better * out[-1][1]:
+            out.append((x, y))
+    return out
 
 
 def _curves(pts: Sequence[Point]) -> dict[str, list[Point]]:
@@ -41,12 +53,15 @@ def plot_tradeoff(
         pts, common, bound = panel[n]
         for name, curve in _curves(pts).items():
             learned = name.startswith("panama")
-            for row, value in ((0, "blackout"), (1, "sinr_db")):
+            for row, value, better in ((0, "blackout", -1), (1, "sinr_db", 1)):
                 ax: Any = axes[row, col]
                 xs = [p.makespan for p in curve]
                 ys = [getattr(p, value) for p in curve]
-                ax.plot(xs, ys, "o-" if learned else "s", color=color[name], label=name,
-                        markersize=5 if learned else 6, lw=1.2)
+                ax.plot(xs, ys, "o" if learned else "s", color=color[name], label=name,
+                        markersize=5 if learned else 6)
+                front = _frontier(xs, ys, better)
+                if len(front) > 1:  # the policy's trade-off over its settings
+                    ax.plot(*zip(*front, strict=True), "-", color=color[name], lw=1.2)
                 tags: dict[tuple[float, float], list[str]] = {}  # coincident points: one label
                 for p, x, y in zip(curve, xs, ys, strict=True):
                     tags.setdefault((x, y), []).append(p.entry.split("@")[1] if "@" in p.entry

@@ -62,3 +62,11 @@ def test_figure_draws_every_n(tmp_path):
     file = plot_tradeoff({8: (pts, len(keys), 1.5), 16: ([], 0, math.nan)}, "t",
                          tmp_path / "f.png")
     assert file.is_file() and file.stat().st_size > 10_000
+
+
+def test_frontier_keeps_the_settings_no_other_beats_on_both_axes():
+    from panama.viz.tradeoff import _frontier
+
+    xs, ys = [200.0, 180.0, 190.0, 185.0], [10.0, 50.0, 20.0, 60.0]
+    assert _frontier(xs, ys, -1) == [(180.0, 50.0), (190.0, 20.0), (200.0, 10.0)]  # blackouts
+    assert _frontier(xs, ys, 1) == [(180.0, 50.0), (185.0, 60.0)]  # SINR: higher is better
