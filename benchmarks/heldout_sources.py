@@ -3,6 +3,7 @@
     python benchmarks/heldout_sources.py                                  # panama vs panama_net
     python benchmarks/heldout_sources.py --policies panama panama_net --episodes 48 --network
     python benchmarks/heldout_sources.py --config-name imitate_net --blackout-cost panama_net=0
+    python benchmarks/heldout_sources.py --network --sources random-20-20-20-n64 --episodes 96
 
 Per source of the recipe (``conf/<config-name>.yaml``): success of each policy on the same
 ``--episodes`` generated instances the imitation run's own evaluation draws after every round
@@ -35,6 +36,8 @@ def main() -> None:
     ap.add_argument("--policies", nargs="+", default=["panama", "panama_net"])
     ap.add_argument("--config-name", default="imitate", help="the recipe whose sources")
     ap.add_argument("--episodes", type=int, default=24)
+    ap.add_argument("--sources", nargs="*", default=None,
+                    help="only these sources (names as in the table, e.g. random-20-20-20-n64)")
     ap.add_argument("--network", action="store_true", help="D-Net on for every policy")
     ap.add_argument("--blackout-cost", nargs="*", default=[], metavar="NAME=K",
                     help="a policy's env blackout cost (network on); default: its own")
@@ -43,7 +46,10 @@ def main() -> None:
     with initialize_config_module("panama.conf", version_base="1.3"):
         cfg = OmegaConf.to_object(compose(args.config_name))
     assert isinstance(cfg, ImitationConfig)
-    cfg = dataclasses.replace(cfg, eval_episodes=args.episodes)
+    sources = [s for s in cfg.sources if args.sources is None or s.name in args.sources]
+    if not sources:
+        raise SystemExit(f"--sources: none of {args.sources} in {[s.name for s in cfg.sources]}")
+    cfg = dataclasses.replace(cfg, eval_episodes=args.episodes, sources=sources)
     costs = {k: int(v) for k, v in (item.split("=", 1) for item in args.blackout_cost)}
     results, seconds = {}, {}
     for name in args.policies:

@@ -51,7 +51,8 @@ HEADLINE = (NET, f"{NET}@e0s2", f"{NET}@e1", "panama_cs@c2", "pibt_swap_net")
 # One warehouse episode per policy of the figure (even-1, 16 agents), over the SINR map.
 GIF_ENTRIES = ("panama", "panama_cs", "panama_cs@c2", "panama_net", NET, "lacam", "lacam_net",
                "pibt_swap", "pibt_net", "pibt_swap_net")
-GIF_AGENTS, GIF_MAX_FRAMES = 16, 40  # about 0.2-0.4 MB per GIF  # compared with BASE and PLANNER per N
+# 32 frames at 55 dpi: about 0.2-0.3 MB per GIF of a moving crowd (40 frames at 90 dpi: 1 MB)
+GIF_AGENTS, GIF_MAX_FRAMES, GIF_DPI = 16, 32, 55  # compared with BASE and PLANNER per N
 
 
 @dataclass(frozen=True)
@@ -196,8 +197,12 @@ def episode_gifs(args: argparse.Namespace, assets: Path) -> list[Path]:
         title = (f"{name} (network {'on' if entry.network else 'off'}) · {row.scenario} · "
                  f"N={row.agents} · {verdict} · {row.blackout_steps:.0f} blackout steps")
         out = animate_solution(sol, assets / "gifs" / f"{name.replace('@', '-')}.gif", kind=kind,
-                               max_frames=GIF_MAX_FRAMES, title=title)
-        files += [f for f in out.values() if f.suffix == ".gif"]
+                               max_frames=GIF_MAX_FRAMES, title=title, dpi=GIF_DPI)
+        for f in out.values():  # the GIF; its trajectory PNG is not kept
+            if f.suffix == ".gif":
+                files.append(f)
+            else:
+                f.unlink()
     return files
 
 

@@ -72,8 +72,10 @@ def animate_solution(
     max_frames: int = 200,
     wireless_seed: int = 0,
     title: str = "",
+    dpi: int = 90,
 ) -> dict[str, Path]:
-    """GIF of ``sol`` (plus a PNG of its trajectories on the SINR heat map)."""
+    """GIF of ``sol`` (plus a PNG of its trajectories on the SINR heat map); ``dpi`` sets the
+    GIF's resolution (its size grows with its square)."""
     grid = sol.grid()
     sinr = sinr_db_map(grid, wireless_seed)
     kappa = kappa_db() if sinr is not None else None
@@ -87,6 +89,7 @@ def animate_solution(
         kappa_db=kappa,
         title=title,
         max_frames=max_frames,
+        dpi=dpi,
     )
     png = plot_episode(
         file.with_suffix(".png"), grid.blocked, sol.paths, sol.goals, sinr_db=sinr, title=title
