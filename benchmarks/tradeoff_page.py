@@ -10,7 +10,8 @@ their horizon of 128 steps). In each, every entry of :data:`ENTRIES` runs on the
 the shipped policies raw and shielded, the shield's blackout cost on ``panama_cs`` and the env's
 on ``panama_net_cs`` as curves, and the five planners as points. Every solution is checked.
 Run dirs keep their journals under ``--out``, so a second call recomputes only what changed (a
-new checkpoint, a new setting). Writes docs/results/tradeoff/<panel>.png and .csv and replaces
+new checkpoint, a new setting). Writes docs/results/tradeoff/<panel>.png (every row goes to
+``--out``/<panel>.csv), one GIF per policy under docs/results/tradeoff/gifs/, and replaces
 the block between the trade-off markers in docs/results.md (``benchmarks/results.py`` keeps it).
 """
 
@@ -51,8 +52,9 @@ HEADLINE = (NET, f"{NET}@e0s2", f"{NET}@e1", "panama_cs@c2", "pibt_swap_net")
 # One warehouse episode per policy of the issue's figure (even-1, 16 agents), over the SINR map.
 GIF_ENTRIES = ("panama", "panama_cs", "panama_cs@c2", "panama_net", NET, "lacam", "lacam_net",
                "pibt_swap", "pibt_net", "pibt_swap_net")
-# 32 frames at 55 dpi: about 0.2-0.3 MB per GIF of a moving crowd (40 frames at 90 dpi: 1 MB)
-GIF_AGENTS, GIF_MAX_FRAMES, GIF_DPI = 16, 32, 55  # compared with BASE and PLANNER per N
+# A moving crowd on this map costs about 15 KB per frame at 55 dpi (the whole frame changes):
+# 24 frames at 50 dpi keep a GIF near 0.3 MB (40 frames at 90 dpi: 1 MB)
+GIF_AGENTS, GIF_MAX_FRAMES, GIF_DPI = 16, 24, 50  # compared with BASE and PLANNER per N
 
 
 @dataclass(frozen=True)
@@ -226,7 +228,7 @@ def main() -> None:
     body: list[str] = []
     for panel in (p for p in PANELS if p.name in args.panels):
         rows, bounds, coverage = run_panel(panel, args)
-        write_csv(rows, assets / f"{panel.name}.csv")
+        write_csv(rows, Path(args.out, f"{panel.name}.csv"))  # every row, beside the run dirs
         figure = assets / f"{panel.name}.png"
         lines, data = panel_markdown(panel, rows, bounds,
                                      figure.relative_to(args.page.parent).as_posix(), coverage)
