@@ -5,12 +5,13 @@
     python benchmarks/heldout_sources.py --config-name imitate_net --blackout-cost panama_net=0
     python benchmarks/heldout_sources.py --network --sources random-20-20-20-n64 --episodes 96
 
-Per source of the recipe (``conf/<config-name>.yaml``): success of each policy on the same
-``--episodes`` generated instances the imitation run's own evaluation draws after every round
-(seeds no label uses), greedy / sampled (softmax(Q / T), as ``_sample`` acts) / shielded
+Per source of the recipe (``conf/<config-name>.yaml``): success of each policy on ``--episodes``
+generated instances drawn as the imitation run's own evaluation draws them after every round
+(seeds no label uses; with the run's ``eval_episodes``, the very same instances), greedy / sampled (softmax(Q / T), as ``_sample`` acts) / shielded
 (CS-PIBT, as ``_cs`` acts), and the share of the first policy's successes the others reach in
-each mode (the network issue asks for at least 95 %). With ``--network`` every policy runs with
-D-Net on, at its own env blackout cost unless ``--blackout-cost name=k`` sets one.
+each mode (a network-aware policy should keep at least 95 % of what the network-off one
+solves). With ``--network`` every policy runs with D-Net on, at its own env blackout cost unless
+``--blackout-cost name=k`` sets one.
 """
 
 from __future__ import annotations

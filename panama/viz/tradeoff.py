@@ -3,8 +3,9 @@ SINR (bottom) against makespan: every setting of a learned policy is a labelled 
 curve joins the settings on its frontier (none of its other settings has both a shorter makespan
 and a better value); one marker per planner; the blackout lower bound as a dashed line.
 
-Points are :class:`panama.evaluation.tradeoff_sweep.Point` (means over the instances every drawn
-entry solved, so the curves compare the same instances).
+Points are anything with the attributes of :class:`Point` (the evaluation's
+``tradeoff_sweep.Point``: means over the instances every drawn entry solved, so the curves
+compare the same instances); this module reads them and imports nothing of the evaluation.
 """
 
 from __future__ import annotations
@@ -12,11 +13,19 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
-from panama.evaluation.tradeoff_sweep import Point
 from panama.viz.heatmap import new_figure
 from panama.viz.plots import save_panels
+
+
+class Point(Protocol):
+    """One entry's means on a panel's common instances (NaN makespan: not drawn)."""
+
+    entry: str
+    blackout: float
+    sinr_db: float
+    makespan: float
 
 
 def _frontier(xs: Sequence[float], ys: Sequence[float], better: int) -> list[tuple[float, float]]:

@@ -27,19 +27,10 @@ import torch
 from panama.env import EnvConfig
 from panama.training.dqfd.demos import expert_rollouts
 from panama.training.imitation.dataset import LabelledStates
+from panama.training.imitation.digest import weights_digest
 from panama.training.imitation.sources import SourceConfig
 
 CHUNK_AGENT_STEPS = 120_000  # float32 rollout of a chunk: about 0.9 GB
-
-
-def weights_digest(module: torch.nn.Module | None) -> str:
-    if module is None:
-        return "none"
-    h = hashlib.sha256()
-    for name, value in sorted(module.state_dict().items()):
-        h.update(name.encode())
-        h.update(value.detach().cpu().contiguous().numpy().tobytes())
-    return h.hexdigest()[:16]
 
 
 def label_key(source: SourceConfig, env_cfg: EnvConfig, planner: str, time_limit_s: float,

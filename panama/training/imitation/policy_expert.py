@@ -29,6 +29,7 @@ from panama.env import EnvConfig, FixedInstances, PanamaEnv
 from panama.mapf.registry import available_planners, register_planner
 from panama.mapf.types import PlanResult
 from panama.maps.grid import GridMap
+from panama.training.imitation.digest import weights_digest
 
 EXPERTS = {"panama_cs_c2": ("panama", 2)}  # registry name -> (shipped policy, blackout cost)
 
@@ -45,8 +46,6 @@ def expert_weights(planner: str) -> str:
     the policy that made them."""
     if planner not in EXPERTS:
         return ""
-    from panama.training.imitation.collect import weights_digest
-
     return weights_digest(_policy(EXPERTS[planner][0])[0])
 
 
