@@ -29,7 +29,7 @@ def _instance(n: int = 8) -> tuple[Instance, np.ndarray, np.ndarray]:
 
 
 def test_expert_is_registered_and_replays_what_panama_cs_does():
-    assert EXPERTS["panama_cs_c2"] == ("panama", 2)
+    assert EXPERTS["panama_cs_c2"] == ("panama", 2) and EXPERTS["panama_cs_c0"] == ("panama", 0)
     assert "panama_cs_c2" in available_planners()
     inst, starts, goals = _instance()
     grid = inst.grid()

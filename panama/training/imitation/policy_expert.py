@@ -31,7 +31,8 @@ from panama.mapf.types import PlanResult
 from panama.maps.grid import GridMap
 from panama.training.imitation.digest import weights_digest
 
-EXPERTS = {"panama_cs_c2": ("panama", 2)}  # registry name -> (shipped policy, blackout cost)
+# registry name -> (shipped policy, blackout cost); c0 is the plain shield (no map needed)
+EXPERTS = {"panama_cs_c2": ("panama", 2), "panama_cs_c0": ("panama", 0)}
 
 
 @functools.lru_cache(maxsize=4)
