@@ -35,7 +35,7 @@ from panama.evaluation.config import EvalConfig
 from panama.evaluation.reports import write_csv
 from panama.evaluation.runner import build_instances
 from panama.evaluation.tradeoff import instance_bounds, paired_tradeoff
-from panama.evaluation.tradeoff_sweep import Entry, run_entries
+from panama.evaluation.tradeoff_sweep import Entry, run_entries, tagged
 from panama.evaluation.types import ResultRow
 
 REPO = Path(__file__).resolve().parents[1]
@@ -45,15 +45,6 @@ REFERENCE_PLANNER = "lacam_net"
 
 def weighted_name(weight: float) -> str:
     return f"{SHIELDED}@w{weight:g}"
-
-
-def costed_name(cost: int) -> str:
-    return f"{SHIELDED}@c{cost}"
-
-
-def net_tag(env_cost: int, shield_cost: int) -> str:
-    """``e<env cost>`` and, when the shield weighs blackout too, ``s<shield cost>``."""
-    return f"e{env_cost}" + (f"s{shield_cost}" if shield_cost else "")
 
 
 Bounds = dict[str, tuple[str, int, float]]  # instance key -> (map, N, blackout lower bound)
@@ -85,11 +76,9 @@ def entries_of(args: argparse.Namespace) -> list[Entry]:
     entries = [Entry(weighted_name(0.0), SHIELDED, False)]
     entries += [Entry(weighted_name(w), SHIELDED, False, shield_sinr_weight=w)
                 for w in args.weights if w > 0]
-    entries += [Entry(costed_name(c), SHIELDED, False, shield_blackout_cost=c)
-                for c in args.costs if c > 0]
-    entries += [Entry(f"{policy}@{net_tag(cost, shield)}", policy, True, shield, cost)
-                for policy in args.net_policies for cost in args.env_costs
-                for shield in args.net_shield_costs]
+    entries += [tagged(SHIELDED, False, shield=c) for c in args.costs if c > 0]
+    entries += [tagged(policy, True, env=cost, shield=shield) for policy in args.net_policies
+                for cost in args.env_costs for shield in args.net_shield_costs]
     entries += [Entry(p, p, True) for p in ("lacam_net", "pibt_net", "pibt_swap_net")]
     return entries + [Entry(p, p, False) for p in ("lacam", "pibt_swap")]
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -21,6 +20,7 @@ import torch
 
 from panama import keys
 from panama.env import EnvConfig, FixedInstances, PanamaEnv
+from panama.env.play import play
 from panama.evaluation.instances import Instance
 from panama.evaluation.types import Outcome, PolicySpec, Settings
 from panama.models.sampling import SampledPolicy
@@ -93,40 +93,18 @@ def instance_env(base: EnvConfig, instances: Sequence[Instance], settings: Setti
 def rollout(
     env: PanamaEnv, policy: Policy, instances: Sequence[Instance], seed: int
 ) -> tuple[list[np.ndarray], float]:
-    """Run ``policy`` on every instance (one env row each) until done; returns paths and wall s.
+    """Run ``policy`` on every instance (one env row each) until done; returns paths and wall s
+    (:func:`panama.env.play.play`, with the priority tie-break drawn as reset draws it).
 
     Returns:
         paths: per instance (T_b+1, N, 2) int64 (row, col).
         wall_s: seconds for the whole batch (set-up of the episodes included).
     """
-    from torchrl.envs.utils import ExplorationType, set_exploration_type
-
-    b, n, w = len(instances), instances[0].num_agents, env.width
+    n = instances[0].num_agents
     rng = np.random.default_rng(seed)
-    tiebreak = np.stack([rng.permutation(n) for _ in range(b)])  # (B, N), as reset draws it
-    t0 = time.perf_counter()
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        td = env.set_state(
-            np.stack([i.starts for i in instances]),
-            np.stack([i.goals for i in instances]),
-            tiebreak=tiebreak,
-        )
-        cells = [env.state.cell.cpu().clone()]  # list of (B, N) int64 flat cells
-        end = torch.full((b,), -1, dtype=torch.int64)
-        end[(env.state.cell == env.state.goal).all(-1).cpu()] = 0
-        for t in range(1, env.max_steps + 1):
-            if bool((end >= 0).all()):
-                break
-            td = env.step(policy(td))
-            cells.append(env.state.cell.cpu().clone())
-            finished = td.get((keys.NEXT, keys.TERMINATED)).reshape(b).cpu()
-            end[(end < 0) & finished] = t
-            td = td.get(keys.NEXT)
-    wall = time.perf_counter() - t0
-    flat = torch.stack(cells)  # (T+1, B, N)
-    end[end < 0] = flat.shape[0] - 1
-    grid_cells = torch.stack([flat // w, flat % w], dim=-1).numpy()  # (T+1, B, N, 2)
-    return [grid_cells[: int(end[k]) + 1, k].astype(np.int64) for k in range(b)], wall
+    tiebreak = np.stack([rng.permutation(n) for _ in instances])  # (B, N), as reset draws it
+    return play(env, policy, np.stack([i.starts for i in instances]),
+                np.stack([i.goals for i in instances]), tiebreak)
 
 
 def run_env_policy(

@@ -56,10 +56,20 @@ def test_expert_with_its_cost_is_a_valid_solution_and_needs_the_map():
         get_planner("panama_cs_c2")(grid, starts, goals, max_steps=128)
 
 
-def test_labels_of_a_policy_expert_are_keyed_by_its_weights():
+def test_labels_of_a_policy_expert_are_keyed_by_its_weights(monkeypatch):
+    import panama.training.imitation.policy_expert as pe
+
     assert expert_weights("lacam") == "" and len(expert_weights("panama_cs_c2")) == 16
     src = SourceConfig(map="random-20-20-10", num_agents=8, max_steps=64, episodes=4)
     env = dataclasses.replace(EnvConfig(), network=True)
-    a = label_key(src, env, "panama_cs_c2", 0.2, 0, 4, "reset", False)
-    b = label_key(src, env, "pibt_swap_net", 0.2, 0, 4, "reset", False)
+
+    def keys() -> tuple[str, str]:
+        return (label_key(src, env, "panama_cs_c2", 0.2, 0, 4, "reset", False),
+                label_key(src, env, "pibt_swap_net", 0.2, 0, 4, "reset", False))
+
+    a, b = keys()
     assert a != b and len(a) == 16
+    # other expert weights: the expert's key changes, a planner's does not
+    monkeypatch.setattr(pe, "expert_weights", lambda p: "0" * 16 if p in EXPERTS else "")
+    a2, b2 = keys()
+    assert a2 != a and b2 == b

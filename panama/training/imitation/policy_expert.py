@@ -22,10 +22,9 @@ import time
 from typing import Any
 
 import numpy as np
-import torch
 
-from panama import keys
 from panama.env import EnvConfig, FixedInstances, PanamaEnv
+from panama.env.play import play
 from panama.mapf.registry import available_planners, register_planner
 from panama.mapf.types import PlanResult
 from panama.maps.grid import GridMap
@@ -82,19 +81,8 @@ def plan_shielded_policy(
     t0 = time.perf_counter()
     env = PanamaEnv(cfg, batch_size=[1], seed=seed, generator=FixedInstances(grid, starts, goals))
     shield = CSPIBTShield(net, env, seed=seed, sinr=sinr, blackout_cost=blackout_cost)
-    tiebreak = np.random.default_rng(seed).permutation(len(starts))[None]
-    w = env.width
-    with torch.no_grad():
-        td = env.set_state(starts[None], goals[None], tiebreak=tiebreak)
-        cells = [env.state.cell[0].cpu().clone()]
-        done = bool((env.state.cell == env.state.goal).all())
-        while not done and len(cells) <= cfg.max_steps:
-            td = env.step(shield(td))
-            cells.append(env.state.cell[0].cpu().clone())
-            done = bool(td.get((keys.NEXT, keys.TERMINATED)).all())
-            td = td.get(keys.NEXT)
-    flat = torch.stack(cells).numpy()  # (T+1, N)
-    paths = np.stack([flat // w, flat % w], axis=-1).astype(np.int64)
+    tiebreak = np.random.default_rng(seed).permutation(len(starts))[None]  # as reset draws it
+    [paths], _ = play(env, shield, starts[None], goals[None], tiebreak)
     solved = bool((paths[-1] == goals).all())
     return PlanResult(paths, solved, time.perf_counter() - t0, None, 0,
                       {"planner": f"{policy}_cs", "blackout_cost": blackout_cost})
